@@ -241,7 +241,8 @@ def sketches(out):
     g = ys.precompact_geometry(0.85)
     d = ys.opposing_contact_locus(g.a2, g.b2, g.a1, g.b1)
     st = ys.neighbour_state(g, np.radians(42.0))
-    fig, axs = plt.subplots(1, 2, figsize=(9, 4.6))
+    one = ys.one_sided_neighbour_field(g, 2)
+    fig, axs = plt.subplots(1, 3, figsize=(13.5, 4.6))
     for ax in axs:
         t = np.linspace(np.arctan(g.a1 / g.b1), 0.5 * np.pi - np.arctan(g.a2 / g.b2), 100)
         ax.plot(g.R * np.cos(t), g.R * np.sin(t), "k-", lw=1)
@@ -261,6 +262,15 @@ def sketches(out):
                  head_width=0.02)
     axs[1].set_title(f"mechanism F, block direction phi = 42 deg: p1 = {st.p1:.3f}, "
                      f"p2 = {st.p2:.3f}", fontsize=8)
+    _draw_fan_and_net(axs[2], g.a2, g.b2, one.fan_angle, one.eta_end)
+    axs[2].plot(*one.boundary[-2:].T, "r-", lw=1.6)  # straight alpha-line E -> corner
+    axs[2].plot(*one.corner, "ro")
+    axs[2].annotate("E", one.corner, xytext=(-12, -10), textcoords="offset points")
+    axs[2].annotate("contact 1 at rest\n(part of the core)", (g.b1 - 0.32, 0.08), fontsize=7)
+    v = one.boundary[-1] - one.corner
+    axs[2].arrow(*(one.corner + 0.55 * v), *(0.2 * v), color="r", head_width=0.02)
+    axs[2].set_title(f"mechanism F2 (contact 1 at rest): theta = "
+                     f"{np.degrees(one.fan_angle):.1f} deg, p2 = {one.pressure:.3f}", fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "sketch_mechanisms_D_F.png", dpi=130)
     plt.close(fig)

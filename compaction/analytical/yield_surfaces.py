@@ -15,6 +15,8 @@ Mechanisms (contact 1: flat x1 = b1, half-width a1; contact 2: flat x2 = b2, hal
 - F: neighbouring-contact interaction (the Fig. 6b construction on both contacts); for a
   block direction phi, the two outermost slip lines meet at right angles at a corner whose
   bisector has direction phi, and (p1, p2) follow from zero net force on the block;
+- F1, F2 (not in the paper): F with one contact at rest, p1 = const, p2 = const (the
+  slip-line analogue of the upper-bound F with one contact speed zero);
 - Stage II (Fig. 12): G and H are D and E on the Stage II geometry; I and J the field
   of one contact against the free face of the adjacent square pore (the Stage II
   analogue of the Prandtl fields A and B: a straight line p2 = p_I, p1 = p_J); K the
@@ -28,6 +30,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq, fsolve
 
 from .geometry import (
@@ -37,18 +40,20 @@ from .geometry import (
     hydrostatic_strain,
     stage1_geometry,
 )
-#: Net resolution used for yield surfaces (pressures to ~1e-4 sigma_Y, see the tests).
-YS_INTERVALS = 48
-
-from .slipline import (  # noqa: E402
+from .slipline import (
     K_SHEAR,
     alpha_angle,
     beta_line,
     prandtl_pressure,
     stage2_contact_ratio,
     stage2_field,
+    stress_on_net,
     traction_force,
+    two_arc_net,
 )
+
+#: Net resolution used for yield surfaces (pressures to ~1e-4 sigma_Y, see the tests).
+YS_INTERVALS = 48
 
 
 # ---------------------------------------------------------------------------------------
@@ -232,6 +237,123 @@ def neighbour_locus(geom: StageIGeometry, num: int = 13, n: int = YS_INTERVALS):
     return np.array(out).T
 
 
+@dataclass(frozen=True)
+class OneSidedNeighbourField:
+    """Mechanism F with one contact at rest: the indenting contact's collapse pressure.
+
+    Lengths in the frame of the indenting contact (its flat is x2 = b_punch); the other
+    contact's corner is at (b_other, a_other).
+    """
+
+    pressure: float  #: p / sigma_Y on the indenting contact, whatever the other carries
+    fan_angle: float  #: theta of the centred fan at the indenting contact's corner B
+    eta_end: float  #: where the block corner E lies on the beta-line xi = theta
+    corner: np.ndarray  #: E
+    boundary: np.ndarray  #: block boundary B -> D -> E -> other contact's corner
+
+
+def _one_sided_pieces(a, b, other, theta, eta_end, n):
+    """Block boundary and the force on the block, f0 + g p_C (see one_sided_...)."""
+    eta, pts = beta_line(a, b, theta, eta_end, n)
+    poly = np.vstack([[a, b], pts])
+    etas = np.concatenate([[0.0], eta])
+    phis = alpha_angle(theta, etas)
+    ref = 10.0 * np.array([other[0], b])  # far out in the pore: the block's side
+    straight = np.vstack([pts[-1], other])
+    ones = np.ones(2)
+
+    def force(pc):
+        on_net = traction_force(poly, pc - 2 * K_SHEAR * (theta + etas), phis, ref)
+        p_end = pc - 2 * K_SHEAR * (theta + eta_end)
+        return on_net + traction_force(straight, p_end * ones, phis[-1] * ones, ref)
+
+    f0 = force(0.0)
+    return poly, f0, force(1.0) - f0
+
+
+def _corner_eta(a, b, other, theta, n):
+    """eta on the beta-line xi = theta where the alpha-line through it points at ``other``.
+
+    One net per call: the line's nodes are splined and the root found on the spline.
+    """
+    _, eta, X = two_arc_net(a, b, theta, n=n)
+    line = [CubicSpline(eta, X[-1, :, k]) for k in (0, 1)]
+
+    def resid(e):
+        ph = alpha_angle(theta, e)
+        return (other[0] - line[0](e)) * np.sin(ph) - (other[1] - line[1](e)) * np.cos(ph)
+
+    r = resid(eta)
+    hit = np.nonzero(np.sign(r[:-1]) * np.sign(r[1:]) <= 0)[0]
+    if hit.size == 0:
+        return None
+    i = hit[0]
+    return brentq(resid, eta[i], eta[i + 1], xtol=1e-13) if r[i] != 0 else float(eta[i])
+
+
+def one_sided_neighbour_field(geom: StageIGeometry, active: int,
+                              n: int = YS_INTERVALS) -> OneSidedNeighbourField | None:
+    """Mechanism F with the other contact at rest (an addition to the paper's list).
+
+    Only contact ``active`` (1 or 2) indents; the other contact is part of the stationary
+    rigid core.  The field of the indenting contact is that of Fig. 6(b): dead zone, fan
+    of angle theta at its corner B, Hill's two-arc net; the extruded block is bounded by
+    the beta-line B -> D -> E and by the alpha-line through E, which leaves the net there
+    and runs straight (both sides rigid: block and core) to the corner of the resting
+    contact.  The block translates along that straight line, sliding on the core, so the
+    line carries the constant mean stress of E.  theta and the point E follow from the
+    line passing through the other corner and from the two components of zero net force
+    on the block, which also give p; p of the resting contact does no work, so the locus
+    is the straight line p_active = const (the slip-line analogue of the upper-bound
+    mode F with one contact speed zero, see upper_bound.py).
+
+    Returns None when no such field exists for this geometry (e.g. a tiny resting
+    contact).  Checked: the core's shear on the straight line opposes the block's motion
+    (positive dissipation) and E lies inside the particle.
+    """
+    if active == 2:
+        a, b, other = geom.a2, geom.b2, np.array([geom.b1, geom.a1])
+    elif active == 1:
+        a, b, other = geom.a1, geom.b1, np.array([geom.b2, geom.a2])
+    else:
+        raise ValueError(f"active = {active!r}: the indenting contact must be 1 or 2")
+    if a <= 0 or other[1] <= 0:
+        return None
+
+    def resid(theta):
+        e = _corner_eta(a, b, other, theta, n)
+        if e is None:
+            return np.nan, None
+        _, f0, g = _one_sided_pieces(a, b, other, theta, e, n)
+        return (f0[0] * g[1] - f0[1] * g[0]) / np.hypot(*g), e
+
+    thetas = np.radians(np.arange(10.0, 120.1, 2.5))
+    vals = np.array([resid(t)[0] for t in thetas])
+    ok = np.isfinite(vals[:-1]) & np.isfinite(vals[1:]) & (vals[:-1] < 0) & (vals[1:] >= 0)
+    if not np.any(ok):
+        return None
+    i = int(np.nonzero(ok)[0][0])
+    theta = brentq(lambda t: resid(t)[0], thetas[i], thetas[i + 1], xtol=1e-12)
+    e = resid(theta)[1]
+    poly, f0, g = _one_sided_pieces(a, b, other, theta, e, n)
+    pc = -float(f0 @ g) / float(g @ g)
+    E = poly[-1]
+    # admissibility: E inside the particle (below the free arc), shear opposing sliding
+    if np.hypot(*E) >= np.hypot(a, b) or E[0] <= 0 or E[1] <= 0:
+        return None
+    t = (other - E) / np.linalg.norm(other - E)
+    nrm = np.array([t[1], -t[0]])
+    if nrm @ E > 0:
+        nrm = -nrm  # outward from the block, towards the core
+    p_end = pc - 2 * K_SHEAR * (theta + e)
+    shear = stress_on_net(np.array(p_end), np.array(alpha_angle(theta, e))) @ nrm @ t
+    if shear >= 0:
+        return None
+    return OneSidedNeighbourField(pressure=pc + K_SHEAR, fan_angle=float(theta),
+                                  eta_end=float(e), corner=E.copy(),
+                                  boundary=np.vstack([poly, other]))
+
+
 # ---------------------------------------------------------------------------------------
 # envelopes
 # ---------------------------------------------------------------------------------------
@@ -304,6 +426,10 @@ def slipline_yield_surface_stage1(geom: StageIGeometry, num: int = 181,
     e = opposing_contact_locus(geom.a1, geom.b1, geom.a2, geom.b2, n)
     lines["D"] = (d.c0, d.c1, False)
     lines["E"] = (e.c0, e.c1, True)
+    for name, active in (("F2", 2), ("F1", 1)):
+        one = one_sided_neighbour_field(geom, active, n)
+        if one is not None:
+            lines[name] = (one.pressure, 0.0, active == 1)
     curves = {}
     try:
         _, q1, q2 = neighbour_locus(geom, n=n)

@@ -66,12 +66,17 @@ def test_no_tension_boundaries(surfaces):
 
 def test_closed_die_operative_mechanisms(surfaces):
     # Sec. 6.1: at D = 0.8 the closed-die surface consists of mechanisms D and B only; at
-    # 0.85 E appears at large p1/p2 and B only at large p1 and p2
+    # 0.85 E appears at large p1/p2.  Where the paper has B (Prandtl on the small contact
+    # 1) at large p1 and p2, our one-sided interaction field F1 (contact 1 indents, the
+    # extruded block slides on the corner of the resting contact 2) is the lower, so it
+    # takes B's place (docs/analytical.md, "Mechanism F with one contact at rest")
     _, s80, _ = surfaces["closed-die", 0.8]
     assert set(s80.mechanism) == {"B", "D"}
     _, s85, _ = surfaces["closed-die", 0.85]
-    assert {"B", "D", "E"} <= set(s85.mechanism)
+    assert {"D", "E", "F1"} <= set(s85.mechanism)
     assert s85.mechanism[0] == "E"
+    g = ys.precompact_geometry(0.85, "closed-die")
+    assert ys.one_sided_neighbour_field(g, 1).pressure < sl.prandtl_pressure()
 
 
 def test_closed_die_surface_elongated_along_straining(surfaces):
@@ -99,13 +104,56 @@ def test_upper_bound_encloses_slipline_D080(surfaces, path):
     assert np.all(np.hypot(u.p1, u.p2) >= np.hypot(s.p1, s.p2) * (1 - 1e-9))
 
 
-@pytest.mark.xfail(strict=True, reason="reconstructed mechanism F covers only a narrow "
-                   "range of p1/p2, so the slip-line D/E lines are not the collapse "
-                   "state near the hydrostatic ray at D = 0.85 (docs/analytical.md)")
 @pytest.mark.parametrize("path", ["hydrostatic", "closed-die"])
 def test_upper_bound_encloses_slipline_D085(surfaces, path):
+    # at D = 0.85 the envelope near the hydrostatic ray is the one-sided interaction
+    # fields F1, F2 (2.105 sigma_Y hydrostatic) inside the upper bound's one-sided mode
+    # F (2.153); the margin is 1-3 %, far above the 1e-4 error of the 48-interval net
     _, s, u = surfaces[path, 0.85]
     assert np.all(np.hypot(u.p1, u.p2) >= np.hypot(s.p1, s.p2) * (1 - 1e-9))
+
+
+def test_one_sided_F_is_the_interaction_field_at_its_limit():
+    # At a/b = sqrt(2) - 1 the Fig. 6(b) field has theta = pi/4 and its two block
+    # boundaries are straight radii meeting on the diagonal: the contact-1 boundary is
+    # then exactly a straight line from E to the resting corner, so the one-sided field
+    # (contact 1 at rest) and the two-sided one are the same field.  Two codes (different
+    # root finding, different boundary) must agree to the net error (1e-3 sigma_Y).
+    from compaction.analytical.geometry import StageIGeometry
+
+    r = sl.interaction_limit_ratio() - 1e-6
+    g = StageIGeometry(a1=r, a2=r, b1=1.0, b2=1.0, R=np.hypot(r, 1.0), R0=float("nan"))
+    one = ys.one_sided_neighbour_field(g, 2)
+    assert one.pressure == pytest.approx(sl.interaction_pressure(r), abs=1e-3)
+    assert one.fan_angle == pytest.approx(0.25 * np.pi, abs=1e-2)
+    # hydrostatic symmetry: contact 1 indenting against contact 2 gives the same
+    assert ys.one_sided_neighbour_field(g, 1).pressure == pytest.approx(one.pressure, rel=1e-9)
+
+
+def test_one_sided_F_converges_with_the_net():
+    # 48 intervals (used for the surfaces) against 160: below 1e-3 sigma_Y
+    g = ys.precompact_geometry(0.85)
+    p48 = ys.one_sided_neighbour_field(g, 2).pressure
+    p160 = ys.one_sided_neighbour_field(g, 2, n=160).pressure
+    assert p48 == pytest.approx(p160, abs=1e-3)
+    with pytest.raises(ValueError, match="active"):
+        ys.one_sided_neighbour_field(g, 3)
+
+
+def test_slipline_surface_has_vertex_at_hydrostatic_loading_point(surfaces):
+    # With F1, F2 in the family the hydrostatic D = 0.85 surface is the square
+    # max(p1, p2) = 2.105 with its corner cut by the two-sided F only within a fraction of
+    # a degree: a vertex at the loading point, as the paper's FE surface has (its
+    # slip-line surface, without F1/F2, was smooth there).  The tangent turns by > 45 deg
+    # between rays 2 deg either side of the hydrostatic ray; a smooth curve sampled at
+    # 1.5 deg would turn by a few degrees.
+    _, s, _ = surfaces["hydrostatic", 0.85]
+    mid = np.argmin(np.abs(s.chi - np.pi / 4))
+    t_in = np.array([s.sigma1[mid - 1] - s.sigma1[mid - 2], s.sigma2[mid - 1] - s.sigma2[mid - 2]])
+    t_out = np.array([s.sigma1[mid + 2] - s.sigma1[mid + 1], s.sigma2[mid + 2] - s.sigma2[mid + 1]])
+    cosang = t_in @ t_out / (np.linalg.norm(t_in) * np.linalg.norm(t_out))
+    assert np.degrees(np.arccos(np.clip(cosang, -1, 1))) > 45.0
+    assert s.mechanism[mid - 2] == "F1" and s.mechanism[mid + 2] == "F2"
 
 
 def test_upper_bound_D_above_slipline_D():
