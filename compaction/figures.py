@@ -65,9 +65,11 @@ def plot_contact_pressure(ax, dotted_extension=True, prefix=""):
         ax.plot(rdash, [slipline.interaction_pressure(r, n=48) for r in rdash], "b:", lw=1)
 
 
-def plot_macroscopic_pressure(ax, normalised=True, prefix=""):
+def plot_macroscopic_pressure(ax, normalised=True, prefix="", hexagonal=False):
     """Fig. 5(b) slip-line curves: -Sigma_m / sigma_Y = (a/b) p / sigma_Y (Eq. 15) versus
-    (D - D0)/(1 - D0) (or D with ``normalised=False``)."""
+    (D - D0)/(1 - D0) (or D with ``normalised=False``).  With ``hexagonal`` (only on the
+    normalised axis) the hexagonal array's curve of Sec. 3.3 is added
+    (``compaction.analytical.hexagonal``)."""
     ra, ri, pi_, rs, ps = pressure_curves()
     P = slipline.prandtl_pressure()
     for r, p, style, lab in [(ra, np.full_like(ra, P), "k-", "Prandtl"),
@@ -75,6 +77,13 @@ def plot_macroscopic_pressure(ax, normalised=True, prefix=""):
         D = (geo.relative_density_hydrostatic_stage1(r) if style != "r-"
              else geo.relative_density_hydrostatic_stage2(r))
         ax.plot(normalised_density(D) if normalised else D, r * p, style, label=prefix + lab)
+    if hexagonal and normalised:
+        from compaction.analytical import hexagonal as hexa
+
+        x, s, stage = hexa.mean_stress_curve()
+        for st, lab in ((1, "hexagonal array, Stage I"), (2, "hexagonal array, Stage II")):
+            m = stage == st
+            ax.plot(x[m], s[m], "g--" if st == 1 else "g-.", label=prefix + lab)
 
 
 def window_means(x, y, width):

@@ -170,7 +170,7 @@ def fig05a(out, h, label, sigma_Y, window):
 
 def fig05b(out, h, label, sigma_Y):
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
-    figs.plot_macroscopic_pressure(ax, prefix="s.l.f. ")
+    figs.plot_macroscopic_pressure(ax, prefix="s.l.f. ", hexagonal=True)
     if h is not None:
         ax.plot(figs.normalised_density(h["D"]), -h["Sigma_m"] / sigma_Y, "-", color="tab:orange",
                 lw=1.5, label=f"F.E. ({label})")

@@ -11,7 +11,9 @@ Modules (import them directly; nothing is imported here so that the package stay
   Eqs. 16-17, Fig. 10);
 - :mod:`compaction.analytical.random_array` -- random-array upper bound (Sec. 4.4,
   Eqs. 18-30);
-- :mod:`compaction.analytical.gurson` -- Gurson's plane-strain yield function, Eq. 31.
+- :mod:`compaction.analytical.gurson` -- Gurson's plane-strain yield function, Eq. 31;
+- :mod:`compaction.analytical.hexagonal` -- the hexagonal array's curve of Fig. 5(b)
+  (Sec. 3.3), rebuilt with the square array's constructions.
 
 None of these modules imports dolfinx, petsc4py or mpi4py.  Stresses are in units of the
 uniaxial yield stress sigma_Y unless an argument says otherwise; the shear yield stress of

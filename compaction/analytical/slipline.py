@@ -152,6 +152,11 @@ def traction_force(points, p, phi, reference, mirror: bool = False):
 # Fig. 6(b): contact-contact interaction field
 # ---------------------------------------------------------------------------------------
 
+#: Angle between a contact normal and the symmetry axis to its neighbouring contact:
+#: pi/4 for the square array of the paper, pi/6 for the hexagonal array (Fig. 5b).
+SQUARE_HALF_ANGLE = 0.25 * np.pi
+
+
 @dataclass(frozen=True)
 class InteractionField:
     """Hydrostatic contact-contact interaction field (Fig. 6b), lengths in units of b."""
@@ -159,62 +164,84 @@ class InteractionField:
     contact_ratio: float  #: a/b
     fan_angle: float  #: theta (rad)
     pressure: float  #: p / sigma_Y on the contact (uniform)
-    corner: np.ndarray  #: E, where the block boundary meets the diagonal at 45 deg
+    corner: np.ndarray  #: E, where the block boundary meets the symmetry axis at 45 deg
     block_boundary: np.ndarray  #: polyline B -> D -> E (contact-2 side)
     block_corner_angle: float  #: angle (rad) between BD and the free surface at B
+    half_angle: float = SQUARE_HALF_ANGLE  #: contact normal to symmetry axis (rad)
 
 
-def _diagonal_residual(theta: float, r: float, n: int) -> float:
-    _, pts = beta_line(r, 1.0, theta, theta - 0.25 * np.pi, n)
-    return pts[-1, 0] - pts[-1, 1]
+def _axis(half_angle: float) -> np.ndarray:
+    """Unit vector along the symmetry axis between contact 2 (normal x2) and its neighbour."""
+    return np.array([np.sin(half_angle), np.cos(half_angle)])
 
 
-def interaction_limit_ratio() -> float:
+def _end_eta(theta: float, half_angle: float) -> float:
+    # the beta-line xi = theta has direction theta - 3 pi/4 - eta; at 45 deg to the axis
+    # (direction pi/2 - half_angle) it points along -pi/4 - half_angle
+    return theta - 0.5 * np.pi + half_angle
+
+
+def _axis_residual(theta: float, r: float, n: int, half_angle: float) -> float:
+    _, pts = beta_line(r, 1.0, theta, _end_eta(theta, half_angle), n)
+    e = _axis(half_angle)
+    return pts[-1, 0] * e[1] - pts[-1, 1] * e[0]
+
+
+@lru_cache(maxsize=8)
+def interaction_limit_ratio(half_angle: float = SQUARE_HALF_ANGLE) -> float:
     """Largest a/b for which the Fig. 6(b) field exists (computed, not typed).
 
-    The block boundary must reach the diagonal where it is at 45 deg to it; this needs a
-    fan angle theta >= pi/4.  At theta = pi/4 the boundary is the straight radius BD and D
-    must lie on the diagonal; this root of the construction is returned.
+    The block boundary must reach the symmetry axis where it is at 45 deg to it; this needs
+    a fan angle theta >= pi/2 - half_angle (pi/4 on the square array).  At that angle the
+    boundary is the straight radius BD and D must lie on the axis; this root of the
+    construction is returned (sqrt(2) - 1 on the square array).
     """
-    return brentq(lambda r: _diagonal_residual(0.25 * np.pi, r, 8), 0.05, 0.99, xtol=1e-14)
+    theta = 0.5 * np.pi - half_angle
+    return brentq(lambda r: _axis_residual(theta, r, 8, half_angle), 0.02, 0.99, xtol=1e-14)
 
 
-def _fan_angle(r: float, n: int) -> float:
-    r_lim = interaction_limit_ratio()
+def _fan_angle(r: float, n: int, half_angle: float) -> float:
+    r_lim = interaction_limit_ratio(half_angle)
     if r > r_lim:
         raise ValueError(f"contact_ratio a/b = {r} is outside the interaction field "
                          f"range (0, {r_lim:.6f}]")
+    t_lim = 0.5 * np.pi - half_angle
     if r_lim - r < 1e-12:
-        return 0.25 * np.pi
-    return brentq(lambda t: _diagonal_residual(t, r, n), 0.25 * np.pi, 0.999 * np.pi,
+        return t_lim
+    return brentq(lambda t: _axis_residual(t, r, n, half_angle), t_lim, 0.999 * np.pi,
                   xtol=1e-13)
 
 
-def interaction_field(contact_ratio: float, n: int = NET_INTERVALS) -> InteractionField:
+def interaction_field(contact_ratio: float, n: int = NET_INTERVALS,
+                      half_angle: float = SQUARE_HALF_ANGLE) -> InteractionField:
     """Contact-contact interaction field of Fig. 6(b) for a hydrostatic compact.
 
     Reconstruction (docs/analytical.md, Sec. "Interaction field"): dead-metal triangle
     under the contact, centred fan of angle theta at the contact corner B, and Hill's
     two-arc net below the dead zone.  The outermost slip line from B (straight radius BD,
     then the beta-line of the net) bounds the outer block that is extruded along the
-    diagonal; theta is fixed by requiring this line to cut the diagonal at 45 deg (there it
-    is vertical), which is where it meets its mirror image from the neighbouring contact.
-    The uniform contact pressure follows from the Hencky relations and zero net force on the
-    block along the diagonal (the free surface is traction-free).
+    symmetry axis between neighbouring contacts (the diagonal of the square array); theta
+    is fixed by requiring this line to cut the axis at 45 deg, which is where it meets its
+    mirror image from the neighbouring contact.  The uniform contact pressure follows from
+    the Hencky relations and zero net force on the block along the axis (the free surface
+    is traction-free).  ``half_angle`` is the angle between the contact normal and that
+    axis: pi/4 for the square array, pi/6 for the hexagonal one.
     """
     r = float(_check_range("contact_ratio a/b", contact_ratio, 0.0, 1.0))
     if r <= 0.0:
         raise ValueError("contact_ratio a/b must be > 0 for the interaction field")
-    theta = _fan_angle(r, n)
-    eta_e = theta - 0.25 * np.pi
+    if not 0.0 < half_angle <= 0.25 * np.pi:
+        raise ValueError(f"half_angle = {half_angle} rad is outside (0, pi/4]")
+    theta = _fan_angle(r, n, half_angle)
+    eta_e = _end_eta(theta, half_angle)
     eta, pts = beta_line(r, 1.0, theta, eta_e, n)
     B = np.array([r, 1.0])
     poly = np.vstack([B, pts])
     # the straight radius BD is a beta-line of the fan: phi, p constant on it
     etas = np.concatenate([[0.0], eta])
     phi = alpha_angle(theta, etas)
-    ref = np.array([1.0, 1.0])  # the block lies towards the pore corner
-    ed = np.array([1.0, 1.0]) / np.sqrt(2.0)
+    ed = _axis(half_angle)
+    ref = ed / np.cos(half_angle)  # the pore corner of the cell: the block's side
 
     def fd(pc):
         pr = pc - 2 * K_SHEAR * (theta + etas)
@@ -227,20 +254,21 @@ def interaction_field(contact_ratio: float, n: int = NET_INTERVALS) -> Interacti
     corner_angle = 0.75 * np.pi - theta - beta_fs
     return InteractionField(contact_ratio=r, fan_angle=theta, pressure=pc + K_SHEAR,
                             corner=pts[-1].copy(), block_boundary=poly,
-                            block_corner_angle=corner_angle)
+                            block_corner_angle=corner_angle, half_angle=half_angle)
 
 
-def interaction_pressure(contact_ratio: float, n: int = NET_INTERVALS) -> float:
+def interaction_pressure(contact_ratio: float, n: int = NET_INTERVALS,
+                         half_angle: float = SQUARE_HALF_ANGLE) -> float:
     """p / sigma_Y = f(a/b) of the interaction field (Sec. 3.2)."""
-    return interaction_field(contact_ratio, n).pressure
+    return interaction_field(contact_ratio, n, half_angle).pressure
 
 
-@lru_cache(maxsize=4)
-def transition_ratio(n: int = NET_INTERVALS) -> float:
+@lru_cache(maxsize=8)
+def transition_ratio(n: int = NET_INTERVALS, half_angle: float = SQUARE_HALF_ANGLE) -> float:
     """a/b at which the interaction field gives the Prandtl pressure (Sec. 3.2)."""
-    r_lim = interaction_limit_ratio()
-    return brentq(lambda r: interaction_pressure(r, n) - prandtl_pressure(), 0.03,
-                  r_lim - 1e-9, xtol=1e-10)
+    r_lim = interaction_limit_ratio(half_angle)
+    return brentq(lambda r: interaction_pressure(r, n, half_angle) - prandtl_pressure(),
+                  0.02, r_lim - 1e-9, xtol=1e-10)
 
 
 # ---------------------------------------------------------------------------------------
