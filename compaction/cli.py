@@ -7,6 +7,9 @@
 
     compaction sweep --set material.N=0,0.1,0.2,0.3 --set path.name=hydrostatic,closed-die -o out/sweep
     compaction sweep demos/sweep_hardening.toml     # a scene file with a [sweep] table
+
+    compaction probe --D 0.85 -o out/probe          # FE yield surface of a hydrostatic precompact
+    compaction probe demos/closed_die_N0.toml --D 0.8 --angles -60,0,30,45,60,90,150
 """
 
 from __future__ import annotations
@@ -59,19 +62,84 @@ def _scene_from_args(args) -> Scene:
     return scene
 
 
+def _add_scene_arguments(p, default_help: str) -> None:
+    p.add_argument("scene", nargs="?", help=default_help)
+    p.add_argument("--path", help="hydrostatic, closed-die, or psi in degrees")
+    p.add_argument("--N", type=float, help="hardening exponent of Eq. 32, in [0, 1]")
+    p.add_argument("--D", type=float, help="final relative density")
+    p.add_argument("--E2", type=float, help="final macroscopic strain E2 (< 0), instead of --D")
+    p.add_argument("--mesh-size", type=float, help="element size on the free surface / R0")
+    p.add_argument("--name", help="a name for the run")
+    p.add_argument("--no-progress", action="store_true")
+
+
+def _float_list(text: str, name: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise SceneError(f"{name} = {text!r}: give comma-separated numbers, e.g. -60,0,45,90,150") from None
+    return values
+
+
+def _probe_settings(args):
+    from compaction.probe import ProbeSettings, validate_settings
+
+    changes = {}
+    if args.angles is not None:
+        changes["angles"] = _float_list(args.angles, "probe.angles")
+    if args.tangent_fraction is not None:
+        changes["tangent_fraction"] = args.tangent_fraction
+    if args.unload_fraction is not None:
+        changes["unload_fraction"] = args.unload_fraction
+        if args.unload_fraction > 0:
+            changes["unload_tolerance"] = min(ProbeSettings.unload_tolerance, 0.5 * args.unload_fraction)
+    return validate_settings(ProbeSettings(**changes))
+
+
+def _main_probe(args) -> int:
+    try:
+        scene = _scene_from_args(args)
+        settings = _probe_settings(args)
+    except SceneError as err:
+        print(f"compaction: bad probe: {err}", file=sys.stderr)
+        return 2
+    from compaction.compat import MPI
+    from compaction.probe import probe_yield_surface
+
+    rank0 = MPI.COMM_WORLD.rank == 0
+    log = None if (args.no_progress or not rank0) else (lambda msg: print(msg, flush=True))
+    result = probe_yield_surface(scene, args.out, settings, log=log)
+    if rank0:
+        done = sum(p.status == "done" for p in result.probes)
+        state = "done" if result.complete else "FAILED"
+        print(f"{state}: {done} of {len(settings.angles)} probes yielded, {result.wall_time:.1f} s -> {result.path}")
+        if result.failure:
+            print(result.failure, file=sys.stderr)
+        for p in result.probes:
+            if p.status != "done":
+                print(f"psi = {p.psi:g}: {p.reason}", file=sys.stderr)
+    return 0 if result.complete else 1
+
+
+def _join_angles(argv: list[str]) -> list[str]:
+    """``--angles -60,0`` -> ``--angles=-60,0`` (argparse takes -60,0 for an option)."""
+    out, i = [], 0
+    while i < len(argv):
+        if argv[i] == "--angles" and i + 1 < len(argv):
+            out.append(f"--angles={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(argv[i])
+            i += 1
+    return out
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="compaction", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run one scene")
-    run.add_argument("scene", nargs="?", help="scene TOML file (default: built-in hydrostatic N = 0 to D = 0.95)")
-    run.add_argument("--path", help="hydrostatic, closed-die, or psi in degrees")
-    run.add_argument("--N", type=float, help="hardening exponent of Eq. 32, in [0, 1]")
-    run.add_argument("--D", type=float, help="final relative density")
-    run.add_argument("--E2", type=float, help="final macroscopic strain E2 (< 0), instead of --D")
-    run.add_argument("--mesh-size", type=float, help="element size on the free surface / R0")
+    _add_scene_arguments(run, "scene TOML file (default: built-in hydrostatic N = 0 to D = 0.95)")
     run.add_argument("--fields", help="none | every[:k] | D1,D2,... (field output for ParaView)")
-    run.add_argument("--name", help="a name for the run")
-    run.add_argument("--no-progress", action="store_true")
     run.add_argument("-o", "--out", default="out/run", help="output directory (default out/run)")
     sweep = sub.add_parser(
         "sweep", help="run the Cartesian product of some scene fields' values (resumable)",
@@ -86,7 +154,28 @@ def main(argv=None) -> int:
                        help="re-run cases that failed in an earlier run (default: yes)")
     sweep.add_argument("--no-progress", action="store_true", help="no progress bars")
     sweep.add_argument("-o", "--out", default="out/sweep", help="output directory (default out/sweep)")
-    args = parser.parse_args(argv)
+    from compaction.probe import ANGLE_RANGE, DEFAULT_ANGLES, ProbeSettings
+
+    probe = sub.add_parser(
+        "probe", help="FE yield surface of a precompact (Secs. 4.3, 6): compact, unload, reload along strain paths",
+        description="Compact the quarter cell along the scene's path to its target, unload it elastically to "
+        "almost zero stress, and reload it from there along each proportional strain path dE1 = dE2 tan(psi) "
+        "until limit yield. Writes OUT/yield_surface.h5 (every probe's history and the yield points) and "
+        "OUT/yield_points.csv. Exit code 1 if any probe failed, 2 if the input is invalid.")
+    _add_scene_arguments(probe, "scene TOML file of the precompaction (default: built-in hydrostatic N = 0 "
+                         "to D = 0.95; --D, --path etc. change it)")
+    probe.add_argument("--angles", help=f"probe angles psi in degrees, comma-separated, each in "
+                       f"[{ANGLE_RANGE[0]:g}, {ANGLE_RANGE[1]:g}]; psi < 0 (> 90) retracts plate 1 (2): "
+                       f"uniaxial compression (default: {','.join(f'{a:g}' for a in DEFAULT_ANGLES)})")
+    probe.add_argument("--tangent-fraction", type=float, help="limit yield where the tangent |dSigma/dt| falls "
+                       f"below this fraction of the elastic one, in (0, 0.2] (default {ProbeSettings.tangent_fraction})")
+    probe.add_argument("--unload-fraction", type=float, help="unload to this fraction of the loaded stresses, "
+                       f"in (0, 0.2] (default {ProbeSettings.unload_fraction})")
+    probe.add_argument("-o", "--out", default="out/probe", help="output directory (default out/probe)")
+    probe.set_defaults(fields=None)
+    args = parser.parse_args(_join_angles(list(sys.argv[1:] if argv is None else argv)))
+    if args.command == "probe":
+        return _main_probe(args)
     if args.command == "sweep":
         from compaction.sweep import main_sweep
 

@@ -75,6 +75,19 @@ class Discretisation:
         return self.quadrature_degree or max(1, 2 * (self.order - 1))
 
 
+@dataclass(frozen=True)
+class Checkpoint:
+    """A copy of everything an ``IncrementalProblem`` carries from one increment to the
+    next, on this rank: the mesh node coordinates (ghosts included), every function's
+    local array (displacement, increment, stress, plastic strain, flow stress, the frozen
+    return-map fields, the Dirichlet data) and the plate positions. In memory only;
+    under MPI each rank holds its own local arrays (the distribution does not change)."""
+
+    geometry: np.ndarray
+    arrays: dict
+    plate_positions: tuple
+
+
 @dataclass
 class State:
     """Coefficients carrying the history of the solid."""
@@ -258,6 +271,38 @@ class IncrementalProblem:
         x[self._node_of_dof, : self.gdim] += self.du.x.array.reshape(-1, self.gdim)
         # measurements after commit see the converged state on the moved mesh
         self.du.x.array[:] = 0.0
+
+    # -- checkpoint / restore ------------------------------------------------------------
+    def _state_functions(self) -> dict:
+        st, fz = self.state, self.state.frozen
+        funcs = {"u": self.u, "du": self.du, "sigma": st.sigma, "plastic_strain": st.plastic_strain,
+                 "flow_stress": st.flow_stress}
+        for name in ("dp_frozen", "flow_frozen", "slope_frozen"):
+            if getattr(fz, name) is not None:
+                funcs[name] = getattr(fz, name)
+        for i, d in enumerate(self._dirichlet):
+            funcs[f"dirichlet{i}"] = d._function
+        return funcs
+
+    def checkpoint(self) -> Checkpoint:
+        """The complete state of the problem (see ``Checkpoint``), copied."""
+        return Checkpoint(
+            geometry=self.mesh.geometry.x.copy(),
+            arrays={k: f.x.array.copy() for k, f in self._state_functions().items()},
+            plate_positions=tuple(float(b.value) for b in self.plate_positions),
+        )
+
+    def restore(self, cp: Checkpoint) -> None:
+        """Put the problem back in the state of ``cp`` (taken from this problem), in place:
+        the compiled forms and the solver keep pointing at the same arrays."""
+        funcs = self._state_functions()
+        if set(funcs) != set(cp.arrays) or cp.geometry.shape != self.mesh.geometry.x.shape:
+            raise ValueError("checkpoint does not belong to this problem")
+        self.mesh.geometry.x[:] = cp.geometry
+        for k, f in funcs.items():
+            f.x.array[:] = cp.arrays[k]
+        self.set_plate_positions(cp.plate_positions)
+        self._history_cache = None
 
     # -- measurements --------------------------------------------------------------------
     def contact_pressure_field(self):

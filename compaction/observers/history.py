@@ -43,6 +43,13 @@ COLUMNS = (
 COLUMN_NAMES = tuple(c for c, _ in COLUMNS)
 
 
+def result_paths(directory: Path, stem: str = "history") -> tuple[Path, Path, Path]:
+    """(partial, final, failed) names of a result file: ``stem.partial.h5`` while it is
+    written, renamed to ``stem.h5`` when complete or ``stem.failed.h5`` when not."""
+    directory = Path(directory)
+    return (directory / f"{stem}.partial.h5", directory / f"{stem}.h5", directory / f"{stem}.failed.h5")
+
+
 class HistoryWriter:
     """Collects rows on every rank; rank 0 writes."""
 
@@ -50,9 +57,7 @@ class HistoryWriter:
         self.directory = Path(directory)
         self.comm = comm
         self.rows: list[dict] = []
-        self.partial = self.directory / "history.partial.h5"
-        self.final = self.directory / "history.h5"
-        self.failed = self.directory / "history.failed.h5"
+        self.partial, self.final, self.failed = result_paths(self.directory)
         if comm.rank == 0:
             import h5py
 

@@ -1,0 +1,167 @@
+"""FE yield surfaces of precompacts by probing (Secs. 4.3, 4.5, 6; Figs. 9, 13, 17).
+
+Each precompact (hydrostatic D = 0.80, 0.85 for Fig. 9; closed-die D = 0.80, 0.85 for
+Fig. 17(a); with ``--stage2`` also hydrostatic D = 0.95 for Fig. 13) is compacted on the
+quarter cell, unloaded and probed along the default strain paths by
+``compaction.probe.probe_yield_surface``; the FE points are drawn with the slip-line
+surfaces of ``compaction.analytical.yield_surfaces`` (Stage I: mechanisms A-F on the
+Sec. 2.2 geometry; Stage II: Fig. 12 fields) and, for Fig. 13, Gurson's Eq. 31.
+
+    python demos/fe_yield_surfaces.py [--runs out/fe_probe] [--out docs/img/fe]
+                                      [--mesh-size H] [--stage2] [--quick]
+
+A case whose ``yield_surface.h5`` is complete for exactly its scene and settings is
+reused, so running again only redraws. ``--quick``: mesh size 0.05, fewer angles.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import pathlib
+import sys
+import time
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+
+from compaction.probe import (  # noqa: E402
+    ProbeSettings,
+    probe_scene,
+    probe_yield_surface,
+    read_yield_surface,
+    surface_polyline,
+    vertex_at,
+)
+from compaction.scene import Scene, scene_to_toml, with_changes  # noqa: E402
+
+QUICK_ANGLES = (-60.0, -15.0, 0.0, 15.0, 30.0, 45.0, 60.0, 75.0, 90.0, 105.0, 150.0)
+DPI = 110
+
+
+def case_scene(path: str, D: float, mesh_size: float | None) -> Scene:
+    changes = {"path": {"name": path, "psi": None, "target_density": D, "target_E2": None},
+               "output": {"progress": False}}
+    if mesh_size is not None:
+        changes["mesh"] = {"size": mesh_size}
+    return probe_scene(with_changes(Scene(name=f"{path} D = {D}"), **changes))
+
+
+def run_case(scene: Scene, settings: ProbeSettings, out: pathlib.Path) -> dict:
+    from dataclasses import asdict
+
+    done = out / "yield_surface.h5"
+    if done.exists():
+        data = read_yield_surface(done)
+        if data["attrs"].get("scene") == scene_to_toml(scene) and \
+                json.loads(data["attrs"]["settings"]) == json.loads(json.dumps(asdict(settings))):
+            print(f"  reusing {done}")
+            return data
+    t0 = time.perf_counter()
+    result = probe_yield_surface(scene, out, settings, log=lambda m: print("  " + m, flush=True))
+    print(f"  {scene.name}: {time.perf_counter() - t0:.1f} s -> {result.path}")
+    return read_yield_surface(result.path)
+
+
+def closed_surface(table) -> np.ndarray:
+    """The FE points as a curve from the Sigma1 axis to the Sigma2 axis."""
+    return surface_polyline(table["Sigma1"], table["Sigma2"])
+
+
+def draw(ax, data, label: str, color: str):
+    t = data["yield_points"]
+    ok = t["done"] > 0
+    P = closed_surface({k: t[k][ok] for k in ("Sigma1", "Sigma2")})
+    ax.plot(-P[:, 0], -P[:, 1], "o-", color=color, ms=4, lw=1.5, label=f"FE {label}")
+    SL = data["unload"]["Sigma_loaded"]
+    ax.plot(-SL[0], -SL[1], "*", color=color, ms=13, mec="k", label=f"loading point {label}")
+    v = vertex_at(SL, t["psi"][ok], t["Sigma1"][ok], t["Sigma2"][ok])
+    return v
+
+
+def analytical_stage1(ax, D, path, color):
+    from compaction.analytical.yield_surfaces import precompact_geometry, slipline_yield_surface_stage1
+
+    try:
+        s = slipline_yield_surface_stage1(precompact_geometry(D, path))
+    except ValueError as err:  # pragma: no cover - outside the analytical model's range
+        print(f"  no slip-line surface for {path} D = {D}: {err}")
+        return
+    ax.plot(-s.sigma1, -s.sigma2, "--", color=color, lw=1, label=f"slip-line D = {D}")
+
+
+def figure(cases, title, fname, out, stage2=False):
+    fig, ax = plt.subplots(figsize=(5.6, 5.2))
+    colors = ["C0", "C3", "C2", "C1"]
+    notes = []
+    for (path, D, data), c in zip(cases, colors):
+        v = draw(ax, data, f"D = {D}", c)
+        notes.append(f"D = {D}: normal cone at loading point psi = {v.cone}, chord angle {v.angle:.0f} deg")
+        if stage2:
+            from compaction.analytical.gurson import gurson_yield_surface
+            from compaction.analytical.yield_surfaces import slipline_yield_surface_stage2
+
+            s = slipline_yield_surface_stage2(D)
+            ax.plot(-s.sigma1, -s.sigma2, "--", color=c, lw=1, label=f"slip-line D = {D}")
+            g1, g2 = gurson_yield_surface(D)
+            m = (g1 <= 0) & (g2 <= 0)
+            ax.plot(-g1[m], -g2[m], ":", color=c, lw=1, label=f"Gurson D = {D}")
+        else:
+            analytical_stage1(ax, D, path, c)
+    ax.set_xlabel(r"$-\Sigma_1/\sigma_Y$")
+    ax.set_ylabel(r"$-\Sigma_2/\sigma_Y$")
+    ax.set_xlim(left=0)
+    ax.set_ylim(bottom=0)
+    ax.set_aspect("equal")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="lower left")
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    out.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out / fname, dpi=DPI)
+    plt.close(fig)
+    print(f"{fname}: " + "; ".join(notes))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--runs", default="out/fe_probe")
+    ap.add_argument("--out", default="docs/img/fe")
+    ap.add_argument("--mesh-size", type=float, default=None)
+    ap.add_argument("--stage2", action="store_true", help="also hydrostatic D = 0.95 (Fig. 13)")
+    ap.add_argument("--quick", action="store_true")
+    args = ap.parse_args(argv)
+    mesh = 0.05 if args.quick and args.mesh_size is None else args.mesh_size
+    settings = ProbeSettings(angles=QUICK_ANGLES) if args.quick else ProbeSettings()
+    runs, out = pathlib.Path(args.runs), pathlib.Path(args.out)
+    t0 = time.perf_counter()
+    wanted = [("hydrostatic", 0.80), ("hydrostatic", 0.85), ("closed-die", 0.80), ("closed-die", 0.85)]
+    if args.stage2:
+        wanted.append(("hydrostatic", 0.95))
+    data = {}
+    for path, D in wanted:
+        print(f"{path} D = {D}")
+        data[path, D] = run_case(case_scene(path, D, mesh), settings, runs / f"{path}_D{D:.2f}")
+    failed = [k for k, d in data.items() if not d["attrs"]["complete"]]
+    figure([("hydrostatic", D, data["hydrostatic", D]) for D in (0.80, 0.85)],
+           "Fig. 9 (FE): hydrostatic precompacts", "fig09_fe_yield_surfaces.png", out)
+    figure([("closed-die", D, data["closed-die", D]) for D in (0.80, 0.85)],
+           "Fig. 17a (FE): closed-die precompacts", "fig17a_fe_yield_surfaces.png", out)
+    if args.stage2:
+        figure([("hydrostatic", 0.95, data["hydrostatic", 0.95])],
+               "Fig. 13 (FE): Stage II hydrostatic precompact", "fig13_fe_yield_surfaces.png", out, stage2=True)
+    print(f"total {time.perf_counter() - t0:.1f} s")
+    if failed:
+        print(f"incomplete (some probes failed): {failed}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,280 @@
+"""The FE yield-surface probe (compaction/probe.py; Secs. 4.3, 4.5, 6 of the paper).
+
+Coarse mesh (size 0.05) and low density (D = 0.80, where the contacts are still nearly
+isolated, a/b = 0.15) so the file runs in about a minute serially. One hydrostatic
+precompact is probed once per module and every physics test reads it.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from compaction.compat import MPI
+from compaction.probe import (
+    ProbeSettings,
+    convexity_defect,
+    limit_yield,
+    probe_yield_surface,
+    read_yield_surface,
+    surface_sensitivity,
+    vertex_at,
+)
+from compaction.scene import Scene, with_changes
+
+COARSE = {"size": 0.05}
+ANGLES = (-60.0, 0.0, 15.0, 30.0, 45.0, 60.0, 75.0, 90.0, 150.0)
+
+
+def scene(D=0.80, path="hydrostatic", N=0.0):
+    return with_changes(Scene(), path={"name": path, "target_density": D}, mesh=COARSE,
+                        material={"N": N}, output={"progress": False})
+
+
+def shared_dir(tmp_path_factory, name):
+    comm = MPI.COMM_WORLD
+    return comm.bcast(str(tmp_path_factory.mktemp(name)) if comm.rank == 0 else None, root=0)
+
+
+@pytest.fixture(scope="module")
+def surface(tmp_path_factory):
+    out = shared_dir(tmp_path_factory, "probe")
+    result = probe_yield_surface(scene(), out, ProbeSettings(angles=ANGLES))
+    assert result.failure is None, result.failure
+    return result
+
+
+def loading(result):
+    return np.asarray(result.unloaded.Sigma_loaded)
+
+
+def point(result, psi):
+    (p,) = [p for p in result.probes if p.psi == psi]
+    assert p.status == "done", p.reason
+    return p, np.array([p.yield_point.Sigma1, p.yield_point.Sigma2])
+
+
+# --------------------------------------------------------------------------- no FE
+
+
+def test_limit_yield_finds_the_knee_of_a_bilinear_curve_not_the_stiffening_start():
+    # elastic reloading that stiffens (contacts re-flatten: 500 -> 1000 sigma_Y per unit
+    # strain) up to Sigma = 1 at t = 1.1e-3, then a plateau with slope 5 (geometric
+    # hardening); 1e-5 increments
+    t = np.arange(0, 2.0e-3, 1e-5)
+    k = np.where(t < 2e-4, 500 + 2.5e6 * t, 1000.0)
+    S = np.concatenate([[0], np.cumsum(k[1:] * np.diff(t))])
+    knee = np.searchsorted(S, 1.0)
+    S = np.where(np.arange(len(t)) < knee, S, S[knee] + 5 * (t - t[knee]))
+    y = limit_yield(t, 0 * S, -S, 0.02)
+    assert y is not None and abs(-y.Sigma2 - S[knee]) <= 1000 * 1e-5  # one increment
+    assert limit_yield(t[:knee], 0 * S[:knee], -S[:knee], 0.02) is None  # elastic only: no yield
+
+
+def test_vertex_measures_tell_a_corner_from_a_smooth_surface():
+    # a square surface |Sigma_i| <= 1 probed at psi: the corner (1, 1) takes every 0 < psi < 90
+    psi = np.array([-60, 0, 15, 30, 45, 60, 75, 90, 150.0])
+    sq = np.array([[0, 1], [0.3, 1], [1, 1], [1, 1], [1, 1], [1, 1], [1, 1], [1, 0.3], [1, 0]])
+    v = vertex_at((-1, -1), psi, -sq[:, 0], -sq[:, 1])
+    assert v.cone == (15.0, 75.0) and abs(v.angle - 90) < 1e-9
+    # a circle of radius sqrt(2): the yield point of strain direction psi is the point
+    # whose normal is (sin psi, cos psi); only psi = 45 lands on (1, 1)
+    r = math.sqrt(2)
+    c = np.column_stack([r * np.sin(np.radians(psi)), r * np.cos(np.radians(psi))])
+    c = np.clip(c, 0, None)
+    v = vertex_at((-1, -1), psi, -c[:, 0], -c[:, 1])
+    assert v.cone == (45.0, 45.0) and v.cone_width == 0 and v.angle > 150
+    assert convexity_defect(-c[:, 0], -c[:, 1]) < 1e-12 and convexity_defect(-sq[:, 0], -sq[:, 1]) < 1e-12
+    dented = np.vstack([sq, [[0.5, 0.5]]])
+    assert convexity_defect(-dented[:, 0], -dented[:, 1]) > 0.4
+
+
+def test_cli_rejects_bad_probe_input_before_any_work(tmp_path, capsys):
+    from compaction.cli import main
+
+    out = tmp_path / "p"
+    for argv, field in ((["--angles", "-60,200"], "probe.angles"), (["--angles", "0,0"], "probe.angles"),
+                        (["--tangent-fraction", "0.5"], "probe.tangent_fraction"),
+                        (["--unload-fraction", "0"], "probe.unload_fraction"),
+                        (["--D", "0.7"], "path.target_density"), (["--angles", "1,a"], "probe.angles")):
+        assert main(["probe", *argv, "-o", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert field in err, err
+    assert not out.exists()
+
+
+# --------------------------------------------------------------------------- checkpoint
+
+
+@pytest.mark.mpi
+def test_checkpoint_restore_gives_a_bit_identical_continuation():
+    """Restore, re-run an increment: every array is the same bit for bit (serially; on
+    several ranks the restored state is, the re-solved one to round-off). N = 0.2 so the
+    frozen return-map fields are part of the state; the increment is a probe-like one
+    (both plates, different rates) that yields."""
+    from compaction.simulation import UnitCell, step_control, target_lam
+    from compaction.solver.stepping import march
+
+    cell = UnitCell(with_changes(scene(0.79, N=0.2), mesh={"cell": "quarter"}))
+    P = cell.problem
+    march(P, cell.solver, cell.apply_load, target_lam(cell.scene), step_control(cell.scene))
+    cp = P.checkpoint()
+    b0 = np.array([float(b.value) for b in P.plate_positions])
+
+    def increment():
+        P.set_plate_positions(b0 * np.exp([-3e-4, -1e-4]))
+        P.du.x.array[:] = 0.0
+        P.apply_dirichlet()
+        assert cell.solver.solve().converged
+        P.commit()
+        return dict(x=P.mesh.geometry.x.copy(), u=P.u.x.array.copy(), sigma=P.state.sigma.x.array.copy(),
+                    p=P.state.plastic_strain.x.array.copy(), flow=P.state.flow_stress.x.array.copy(),
+                    F=np.array(P.plate_forces()))
+
+    first = increment()
+    assert not np.array_equal(first["x"], cp.geometry)  # the increment did move the mesh
+    assert np.max(first["p"] - cp.arrays["plastic_strain"]) > 0  # ... and yielded
+    increment()  # wander further, so restore has something to undo
+    P.restore(cp)
+    assert np.array_equal(P.mesh.geometry.x, cp.geometry)
+    assert [float(b.value) for b in P.plate_positions] == list(b0)
+    for key, f in P._state_functions().items():  # the whole state is back, bit for bit
+        assert np.array_equal(f.x.array, cp.arrays[key]), key
+    second = increment()
+    for key in first:
+        if P.mesh.comm.size == 1:
+            assert np.array_equal(first[key], second[key]), key
+        else:
+            # from the bit-identical state asserted above, the distributed MUMPS solve
+            # repeats itself only to round-off (measured 3e-17 relative on 2 ranks)
+            scale = max(np.max(np.abs(first[key])), 1e-300)
+            assert np.max(np.abs(first[key] - second[key])) <= 1e-13 * scale, key
+    cell.solver.destroy()
+
+
+# --------------------------------------------------------------------------- the surface
+
+
+@pytest.mark.slow
+def test_files_are_complete_and_read_back(surface):
+    r = surface
+    assert r.complete and r.path.name == "yield_surface.h5"
+    assert not (r.path.parent / "yield_surface.partial.h5").exists()
+    data = read_yield_surface(r.path)
+    assert data["attrs"]["complete"]
+    np.testing.assert_array_equal(data["yield_points"]["Sigma2"], r.points()["Sigma2"])
+    assert sorted(data["probes"]) == sorted(ANGLES)
+    csv = np.genfromtxt(r.path.parent / "yield_points.csv", delimiter=",", names=True)
+    np.testing.assert_allclose(csv["Sigma1"], r.points()["Sigma1"], rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.slow
+def test_unloading_leaves_almost_zero_stress_by_an_elastic_springback(surface):
+    r, s = surface, surface.settings
+    un, SL = r.unloaded, loading(surface)
+    # Sigma_u = unload_fraction * Sigma_L within unload_tolerance * |Sigma_L|max: below 2.5 %
+    assert np.all(np.abs(un.Sigma) <= (s.unload_fraction + s.unload_tolerance) * np.abs(SL).max())
+    assert np.all(un.Sigma < 0)  # both contacts still closed (they would carry no tension)
+    # the plates moved out by an elastic strain: |Sigma_L| / (elastic stiffness ~ 4000
+    # sigma_Y) ~ 1e-4, one matrix yield strain; 5 yield strains bounds it and excludes
+    # anything plastic-sized
+    e = np.log(un.b / un.b_loaded)
+    assert np.all(e > 0) and np.all(e < 5 * r.scene.material.yield_strain), e
+
+
+@pytest.mark.slow
+def test_hydrostatic_probe_reyields_at_the_loading_point(surface):
+    """Ideal plasticity, elastic unloading: reloading along the loading direction yields
+    where the loading stopped. 1 %: geometric hardening between the loading point and
+    the tangent criterion (tangent <= 0.02 * 4000 sigma_Y over <= 2e-5 strain: 0.2 % of
+    0.41) plus the loading's own asymmetry on the quarter-cell mesh (0.1 %)."""
+    p, S = point(surface, 45.0)
+    SL = loading(surface)
+    assert np.hypot(*(S - SL)) <= 0.01 * np.hypot(*SL), (S, SL)
+
+
+@pytest.mark.slow
+def test_uniaxial_probes_lie_on_the_axes_and_inside_the_loading_stress(surface):
+    SL = loading(surface)
+    for psi, open_, loaded in ((-60.0, 0, 1), (150.0, 1, 0)):
+        p, S = point(surface, psi)
+        i = p.yield_point.index
+        assert p.contact_open[open_] and p.history[f"F{open_ + 1}"][i] == 0.0
+        assert S[open_] == 0.0  # unconstrained: the retracted contact carries nothing
+        # it did yield under load: at least half of the loading stress on the other axis,
+        # and no more than it (+1 %): lateral pressure can only help the opposing
+        # contacts (mechanisms D, E have c1 > 0), so uniaxial strength <= confined strength
+        assert 0.5 * abs(SL[loaded]) <= abs(S[loaded]) <= 1.01 * abs(SL[loaded]), (psi, S, SL)
+
+
+@pytest.mark.slow
+def test_surface_of_a_hydrostatic_precompact_is_mirror_symmetric(surface):
+    """psi and 90 - psi give mirrored points; 2 % of |Sigma_L| covers the quarter-cell
+    mesh, which is not symmetric about y = x (the loading stresses differ by 0.1 %, the
+    mirrored points measured here by up to 0.4 %)."""
+    SL = np.hypot(*loading(surface))
+    for psi, mirror in ((-60.0, 150.0), (0.0, 90.0), (15.0, 75.0), (30.0, 60.0)):
+        _, a = point(surface, psi)
+        _, b = point(surface, mirror)
+        assert np.hypot(a[0] - b[1], a[1] - b[0]) <= 0.02 * SL, (psi, a, b)
+
+
+@pytest.mark.slow
+def test_surface_is_convex_and_insensitive_to_the_yield_definition(surface):
+    """Convex to 1 % of |Sigma_L| (Drucker); halving or doubling the tangent fraction moves
+    no point off the surface by more than 3 % of |Sigma_L| (measured 1.1 %: the uniaxial
+    points, whose knee is the most gradual)."""
+    t = surface.points()
+    SL = np.hypot(*loading(surface))
+    assert t["done"].all()
+    assert convexity_defect(t["Sigma1"], t["Sigma2"]) <= 0.01 * SL
+    assert surface_sensitivity(t, SL) <= 0.03
+
+
+@pytest.mark.slow
+def test_vertex_at_the_loading_point_of_a_hydrostatic_precompact(surface):
+    """Abstract, Secs. 4.3 and 4.5: after hydrostatic compaction the FE surface has a
+    vertex at the loading point. Measures (compaction.probe.Vertex): the strain
+    directions psi = 30..60 (at least) all yield within 1 % of the loading point, a
+    normal cone >= 30 deg wide where a smooth surface has one direction; and the chords
+    to the nearest points >= 5 % of |Sigma_L| away on either side meet at < 135 deg
+    (a smooth surface: near 180; measured 90, the corner of a square)."""
+    t = surface.points()
+    v = vertex_at(loading(surface), t["psi"], t["Sigma1"], t["Sigma2"])
+    assert v.cone is not None and v.cone[0] <= 30.0 and v.cone[1] >= 60.0, v
+    assert v.angle < 135.0, v
+
+
+@pytest.mark.slow
+def test_a_probe_that_does_not_yield_is_recorded_and_the_others_go_on(tmp_path):
+    # psi = -80: plate 1 retracts fast, plate 2 advances at cos 80 = 0.17 of the probe
+    # strain, which needs t ~ 1e-3 to yield; max_strain 4e-4 stops it, while psi = 45
+    # yields at t ~ 1.2e-4 and is done 1e-4 (extra_strain) later
+    r = probe_yield_surface(scene(0.79), tmp_path, ProbeSettings(angles=(-80.0, 45.0), max_strain=4e-4))
+    assert r.failure is None and not r.complete
+    bad, good = r.probes
+    assert bad.status == "failed" and "no limit yield" in bad.reason and good.status == "done"
+    assert r.path.name == "yield_surface.h5"
+    data = read_yield_surface(r.path)
+    assert not data["attrs"]["complete"] and "-80" in data["attrs"]["failed_probes"]
+    assert data["probes"][-80.0]["attrs"]["status"] == "failed"
+    t = r.points()
+    assert t["done"].tolist() == [0.0, 1.0] and np.isnan(t["Sigma2"][0]) and np.isfinite(t["Sigma2"][1])
+
+
+@pytest.mark.mpi
+@pytest.mark.slow
+def test_probe_under_mpi_gives_the_serial_answer(tmp_path_factory):
+    comm = MPI.COMM_WORLD
+    base = shared_dir(tmp_path_factory, "probe_mpi")
+    settings = ProbeSettings(angles=(-60.0, 45.0))
+    par = probe_yield_surface(scene(0.79), f"{base}/parallel", settings, comm)
+    ser = probe_yield_surface(scene(0.79), f"{base}/serial-{comm.rank}", settings, MPI.COMM_SELF)
+    assert par.complete and ser.complete
+    # same increments, yield points to 1e-5 of |Sigma_L|: LU round-off, seen through the
+    # contact active set (measured 2e-6 at D = 0.80)
+    SL = np.hypot(*ser.unloaded.Sigma_loaded)
+    for a, b in zip(par.probes, ser.probes):
+        assert a.increments == b.increments
+        assert abs(a.yield_point.Sigma1 - b.yield_point.Sigma1) <= 1e-5 * SL
+        assert abs(a.yield_point.Sigma2 - b.yield_point.Sigma2) <= 1e-5 * SL
