@@ -1,11 +1,11 @@
-"""FE yield surfaces of precompacts by probing (Secs. 4.3, 4.5, 6; Figs. 9, 13, 17).
+"""FE yield surfaces of precompacts by probing (Secs. 4.3, 4.5, 6; Figs. 9, 13, 17, 18).
 
 Each precompact (hydrostatic D = 0.80, 0.85 for Fig. 9; closed-die D = 0.80, 0.85 for
-Fig. 17(a); with ``--stage2`` also hydrostatic D = 0.95 for Fig. 13) is compacted on the
+Fig. 17(a); with ``--stage2`` also D = 0.95 and 0.98 for Figs. 13, 17(b) and 18) is compacted on the
 quarter cell, unloaded and probed along the default strain paths by
 ``compaction.probe.probe_yield_surface``; the FE points are drawn with the slip-line
 surfaces of ``compaction.analytical.yield_surfaces`` (Stage I: mechanisms A-F on the
-Sec. 2.2 geometry; Stage II: Fig. 12 fields) and, for Fig. 13, Gurson's Eq. 31.
+Sec. 2.2 geometry; Stage II: Fig. 12 fields) and, for Figs. 13 and 17(b), Gurson's Eq. 31.
 
     python demos/fe_yield_surfaces.py [--runs out/fe_probe] [--out docs/img/fe]
                                       [--mesh-size H] [--stage2] [--quick]
@@ -96,7 +96,7 @@ def analytical_stage1(ax, D, path, color):
     ax.plot(-s.sigma1, -s.sigma2, "--", color=color, lw=1, label=f"slip-line D = {D}")
 
 
-def figure(cases, title, fname, out, stage2=False):
+def figure(cases, title, fname, out, stage2=False, gurson_only=False):
     fig, ax = plt.subplots(figsize=(5.6, 5.2))
     colors = ["C0", "C3", "C2", "C1"]
     notes = []
@@ -107,8 +107,9 @@ def figure(cases, title, fname, out, stage2=False):
             from compaction.analytical.gurson import gurson_yield_surface
             from compaction.analytical.yield_surfaces import slipline_yield_surface_stage2
 
-            s = slipline_yield_surface_stage2(D)
-            ax.plot(-s.sigma1, -s.sigma2, "--", color=c, lw=1, label=f"slip-line D = {D}")
+            if not gurson_only:  # the Fig. 12 fields are for hydrostatic precompacts only
+                s = slipline_yield_surface_stage2(D)
+                ax.plot(-s.sigma1, -s.sigma2, "--", color=c, lw=1, label=f"slip-line D = {D}")
             g1, g2 = gurson_yield_surface(D)
             m = (g1 <= 0) & (g2 <= 0)
             ax.plot(-g1[m], -g2[m], ":", color=c, lw=1, label=f"Gurson D = {D}")
@@ -129,12 +130,49 @@ def figure(cases, title, fname, out, stage2=False):
     print(f"{fname}: " + "; ".join(notes))
 
 
+def figure18(data, out):
+    """Fig. 18: every FE surface, (a) in (Sigma1, Sigma2), (b) as (Sigma1 - Sigma2)/2
+    against (Sigma1 + Sigma2)/2, hydrostatic solid, closed-die dashed."""
+    fig, axs = plt.subplots(1, 2, figsize=(11, 5))
+    densities = sorted({D for _, D in data})
+    colors = {D: f"C{i}" for i, D in enumerate(densities)}
+    for (path, D), d in sorted(data.items()):
+        t = d["yield_points"]
+        ok = t["done"] > 0
+        P = closed_surface({k: t[k][ok] for k in ("Sigma1", "Sigma2")})
+        ls = "-" if path == "hydrostatic" else "--"
+        axs[0].plot(-P[:, 0], -P[:, 1], ls, color=colors[D], lw=1.4, label=f"{path} D = {D}")
+        axs[1].plot(0.5 * (P[:, 0] + P[:, 1]), 0.5 * (P[:, 0] - P[:, 1]), ls, color=colors[D], lw=1.4,
+                    label=f"{path} D = {D}")
+        SL = d["unload"]["Sigma_loaded"]
+        for ax, xy in ((axs[0], (-SL[0], -SL[1])), (axs[1], (0.5 * (SL[0] + SL[1]), 0.5 * (SL[0] - SL[1])))):
+            ax.plot(*xy, "*", color=colors[D], ms=9, mec="k")
+    axs[0].set_xlabel(r"$-\Sigma_1/\sigma_Y$")
+    axs[0].set_ylabel(r"$-\Sigma_2/\sigma_Y$")
+    axs[0].set_aspect("equal")
+    axs[0].set_xlim(left=0)
+    axs[0].set_ylim(bottom=0)
+    axs[1].set_xlabel(r"$\Sigma_m/\sigma_Y = (\Sigma_1 + \Sigma_2)/2\sigma_Y$")
+    axs[1].set_ylabel(r"$\Sigma_d/\sigma_Y = (\Sigma_1 - \Sigma_2)/2\sigma_Y$")
+    axs[1].set_aspect("equal")
+    for ax in axs:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle("Fig. 18 (FE): yield surfaces after hydrostatic (solid) and closed-die (dashed) "
+                 "compaction; stars: loading points", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out / "fig18_fe_yield_surfaces.png", dpi=DPI)
+    plt.close(fig)
+    print("fig18_fe_yield_surfaces.png")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--runs", default="out/fe_probe")
     ap.add_argument("--out", default="docs/img/fe")
     ap.add_argument("--mesh-size", type=float, default=None)
-    ap.add_argument("--stage2", action="store_true", help="also hydrostatic D = 0.95 (Fig. 13)")
+    ap.add_argument("--stage2", action="store_true",
+                    help="also D = 0.95, 0.98, hydrostatic and closed-die (Figs. 13, 17b, 18)")
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args(argv)
     mesh = 0.05 if args.quick and args.mesh_size is None else args.mesh_size
@@ -143,7 +181,7 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     wanted = [("hydrostatic", 0.80), ("hydrostatic", 0.85), ("closed-die", 0.80), ("closed-die", 0.85)]
     if args.stage2:
-        wanted.append(("hydrostatic", 0.95))
+        wanted += [(p, D) for p in ("hydrostatic", "closed-die") for D in (0.95, 0.98)]
     data = {}
     for path, D in wanted:
         print(f"{path} D = {D}")
@@ -154,8 +192,12 @@ def main(argv=None) -> int:
     figure([("closed-die", D, data["closed-die", D]) for D in (0.80, 0.85)],
            "Fig. 17a (FE): closed-die precompacts", "fig17a_fe_yield_surfaces.png", out)
     if args.stage2:
-        figure([("hydrostatic", 0.95, data["hydrostatic", 0.95])],
-               "Fig. 13 (FE): Stage II hydrostatic precompact", "fig13_fe_yield_surfaces.png", out, stage2=True)
+        figure([("hydrostatic", D, data["hydrostatic", D]) for D in (0.95, 0.98)],
+               "Fig. 13 (FE): Stage II hydrostatic precompacts", "fig13_fe_yield_surfaces.png", out, stage2=True)
+        figure([("closed-die", D, data["closed-die", D]) for D in (0.95, 0.98)],
+               "Fig. 17b (FE): Stage II closed-die precompacts", "fig17b_fe_yield_surfaces.png", out,
+               stage2=True, gurson_only=True)
+        figure18(data, out)
     print(f"total {time.perf_counter() - t0:.1f} s")
     if failed:
         print(f"incomplete (some probes failed): {failed}", file=sys.stderr)

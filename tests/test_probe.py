@@ -278,3 +278,30 @@ def test_probe_under_mpi_gives_the_serial_answer(tmp_path_factory):
         assert a.increments == b.increments
         assert abs(a.yield_point.Sigma1 - b.yield_point.Sigma1) <= 1e-5 * SL
         assert abs(a.yield_point.Sigma2 - b.yield_point.Sigma2) <= 1e-5 * SL
+
+
+@pytest.mark.slow
+def test_fe_surface_is_close_to_the_slip_line_surface(surface):
+    """Sec. 4.3: the FE yield surfaces "lie within those predicted by slip-line field and
+    upper bound methods". Along the ray of each FE yield point, its distance from the
+    origin over that of the slip-line surface (mechanisms A-F with F1, F2 on the Sec. 2.2
+    geometry, compaction.analytical, an independent code) must lie in [0.92, 1.06].
+    Measured at mesh 0.05: 1.012-1.046, i.e. at D = 0.80 our FE points lie 1-5 % *outside*
+    the rigid-plastic estimate (0.5-3 % on the default mesh; at D = 0.85 they are 3-5 %
+    inside, docs/fe_model.md). Why a band and not "inside": the cell is elastic with
+    E = 1e4 sigma_Y, whose compliance moves Sigma by several per cent at D = 0.80, the
+    coarse mesh is 2 % stiff (loading point 0.409 against 0.401 on the default mesh), and
+    the slip-line geometry is Eq. 12's, not the FE's. What the band checks is the size
+    of the surface ray by ray, against a code that shares nothing with the FE one; its
+    shape at the loading point is test_vertex_at_the_loading_point_...'s."""
+    from compaction.analytical import yield_surfaces as ys
+
+    s = ys.slipline_yield_surface_stage1(ys.precompact_geometry(0.80), num=361)
+    ang_s = np.arctan2(-s.sigma2, -s.sigma1)
+    rad_s = np.hypot(s.sigma1, s.sigma2)
+    t = surface.points()
+    ok = t["done"] > 0
+    ang = np.arctan2(-t["Sigma2"][ok], -t["Sigma1"][ok])
+    ratio = np.hypot(t["Sigma1"][ok], t["Sigma2"][ok]) / np.interp(ang, ang_s, rad_s)
+    assert ok.sum() == len(ANGLES)
+    assert np.all((ratio >= 0.92) & (ratio <= 1.06)), ratio
