@@ -112,7 +112,9 @@ def figure(cases, title, fname, out, stage2=False, gurson_only=False):
                 ax.plot(-s.sigma1, -s.sigma2, "--", color=c, lw=1, label=f"slip-line D = {D}")
             g1, g2 = gurson_yield_surface(D)
             m = (g1 <= 0) & (g2 <= 0)
-            ax.plot(-g1[m], -g2[m], ":", color=c, lw=1, label=f"Gurson D = {D}")
+            # NaN outside the compressive quadrant: no chord drawn across the gap
+            ax.plot(-np.where(m, g1, np.nan), -np.where(m, g2, np.nan), ":", color=c, lw=1,
+                    label=f"Gurson D = {D}")
         else:
             analytical_stage1(ax, D, path, c)
     ax.set_xlabel(r"$-\Sigma_1/\sigma_Y$")

@@ -305,3 +305,32 @@ def test_fe_surface_is_close_to_the_slip_line_surface(surface):
     ratio = np.hypot(t["Sigma1"][ok], t["Sigma2"][ok]) / np.interp(ang, ang_s, rad_s)
     assert ok.sum() == len(ANGLES)
     assert np.all((ratio >= 0.92) & (ratio <= 1.06)), ratio
+
+
+@pytest.mark.slow
+def test_stage2_surface_has_a_corner_and_follows_the_slip_line_fields(tmp_path_factory):
+    """Sec. 4.5, Fig. 13: after hydrostatic compaction to D = 0.95 (Stage II) the FE and
+    slip-line surfaces "give yield surfaces of approximately elliptical shape and predict a
+    corner at the initial loading point", in "close agreement". Checked at mesh 0.05:
+    (i) the strain directions psi = 30..60 all yield within 1 % of the loading point (a
+    normal cone; a smooth surface has one direction) and the chords meet at < 135 deg;
+    (ii) along each FE point's ray its radius is 0.92-1.04 of the Stage II slip-line
+    surface's (fields G-K of compaction.analytical, square pore of Eq. 14: a different
+    geometry from the FE's cusped pore, hence the band). Measured: cone 30..60 (all
+    probed), chord angle 91 deg, ratio 0.949-0.965 (mesh 0.05, 20 s)."""
+    from compaction.analytical import yield_surfaces as ys
+
+    out = shared_dir(tmp_path_factory, "probe095")
+    angles = (-60.0, 0.0, 30.0, 45.0, 60.0, 90.0, 150.0)
+    result = probe_yield_surface(scene(D=0.95), out, ProbeSettings(angles=angles))
+    assert result.complete, [p.reason for p in result.probes]
+    t = result.points()
+    v = vertex_at(loading(result), t["psi"], t["Sigma1"], t["Sigma2"])
+    assert v.cone is not None and v.cone[0] <= 30.0 and v.cone[1] >= 60.0, v
+    assert v.angle < 135.0, v
+    s = ys.slipline_yield_surface_stage2(0.95, num=361)
+    ang_s = np.arctan2(-s.sigma2, -s.sigma1)
+    rad_s = np.hypot(s.sigma1, s.sigma2)
+    ang = np.arctan2(-t["Sigma2"], -t["Sigma1"])
+    ratio = np.hypot(t["Sigma1"], t["Sigma2"]) / np.interp(ang, ang_s, rad_s)
+    assert np.all((ratio >= 0.92) & (ratio <= 1.04)), ratio
