@@ -334,3 +334,23 @@ def test_stage2_surface_has_a_corner_and_follows_the_slip_line_fields(tmp_path_f
     ang = np.arctan2(-t["Sigma2"], -t["Sigma1"])
     ratio = np.hypot(t["Sigma1"], t["Sigma2"]) / np.interp(ang, ang_s, rad_s)
     assert np.all((ratio >= 0.92) & (ratio <= 1.04)), ratio
+
+
+@pytest.mark.slow
+def test_closed_die_stage2_loading_point_lies_on_the_horizontal_flat(tmp_path_factory):
+    """Sec. 6.2, Fig. 17(b): after closed-die compaction (along x2) to D = 0.95 the FE
+    surface "consists of a series of flats, with the loading point ... on the horizontal
+    flat". Checked at mesh 0.05: the probes psi = -10..45 all yield with Sigma2 within
+    1 % of the loading Sigma2 (a flat Sigma2 = const), their Sigma1 reaching more than
+    5 % of |Sigma1_L| beyond the loading point on both sides (so the loading point is
+    inside the flat, not at its end). Measured: Sigma1 from -0.931 to -1.258 around
+    -1.018 (mesh 0.05); default mesh: Sigma2 = -1.4628..-1.4667 against -1.4652 for
+    Sigma1 from -0.93 to -1.28, loading Sigma1 = -1.020."""
+    out = shared_dir(tmp_path_factory, "probe_cd095")
+    angles = (-10.0, 0.0, 15.0, 30.0, 45.0)
+    result = probe_yield_surface(scene(D=0.95, path="closed-die"), out, ProbeSettings(angles=angles))
+    assert result.complete, [p.reason for p in result.probes]
+    SL = loading(result)
+    t = result.points()
+    assert np.all(np.abs(t["Sigma2"] / SL[1] - 1) < 0.01), (t["Sigma2"], SL)
+    assert t["Sigma1"].max() > SL[0] * 0.95 and t["Sigma1"].min() < SL[0] * 1.05, (t["Sigma1"], SL)
