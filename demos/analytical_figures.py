@@ -302,6 +302,62 @@ def sketches(out):
     fig.tight_layout()
     fig.savefig(out / "sketch_stage2_field.png", dpi=130)
     plt.close(fig)
+    sketch_upper_bounds(out)
+
+
+def _blocks(ax, polys, names):
+    for (P, colour), name in zip(polys, names):
+        P = np.asarray(P)
+        ax.fill(*P.T, color=colour, alpha=0.35, lw=0)
+        ax.plot(*np.vstack([P, P[:1]]).T, "k-", lw=0.8)
+        ax.annotate(name, P.mean(axis=0), fontsize=7, ha="center", va="center")
+
+
+def sketch_upper_bounds(out):
+    """Fig. 10 reconstruction: the rigid blocks of mechanisms A, D and F at their optima
+    (hydrostatic D = 0.85 for D and F; A on a flat surface, as the paper takes it)."""
+    fig, axs = plt.subplots(1, 3, figsize=(13.5, 4.6))
+    # A: isolated contact, half-width 1 on the flat x2 = 0, optimum depth |bd| = sqrt(2)
+    p_a, t = ub.isolated_contact_ub()
+    a_, b_, c_, d_, e_ = (0, 0), (1, 0), (0, -1), (1, -t), (1 + t, 0)
+    _blocks(axs[0], [((a_, b_, c_), "0.6"), ((b_, c_, d_), "C0"), ((b_, d_, e_), "C1")],
+            ["abc", "bcd", "bde"])
+    for lab, X in zip("abcde", (a_, b_, c_, d_, e_)):
+        axs[0].annotate(lab, X, xytext=(3, 3), textcoords="offset points", fontsize=8)
+    axs[0].plot([-0.2, 3], [0, 0], "k:", lw=0.6)
+    axs[0].set_title(f"mechanism A (flat surface): |bd| = {t:.3f} a, p = {p_a:.3f} sigma_Y",
+                     fontsize=8)
+    g = ys.precompact_geometry(0.85)
+    for ax in axs[1:]:
+        tt = np.linspace(np.arctan(g.a1 / g.b1), 0.5 * np.pi - np.arctan(g.a2 / g.b2), 100)
+        ax.plot(g.R * np.cos(tt), g.R * np.sin(tt), "k-", lw=1)
+        ax.plot([0, g.a2], [g.b2, g.b2], "k-", lw=3)
+        ax.plot([g.b1, g.b1], [0, g.a1], "k-", lw=3)
+    # D at p1 = 0 (uniaxial), optimum phi of Eq. 16
+    p_d, phi = ub.opposing_contact_ub(g.a2, g.b2, g.a1, 0.0)
+    B, C, O = np.array([g.a2, g.b2]), np.array([0.0, g.b2 - g.a2]), np.zeros(2)
+    Dp = B + g.a2 * np.sqrt(2) * np.array([np.cos(phi - 0.75 * np.pi), np.sin(phi - 0.75 * np.pi)])
+    _blocks(axs[1], [(([0, g.b2], B, C), "0.6"), ((B, C, Dp), "C0"), ((C, Dp, O), "C2")],
+            ["abc", "bcd", "c-d-O"])
+    axs[1].annotate("lateral block (moves along x1)", (0.45, 0.25), fontsize=7)
+    axs[1].set_title(f"mechanism D, p1 = 0: phi = {np.degrees(phi):.1f} deg, p2 = {p_d:.3f}",
+                     fontsize=8)
+    # F at the hydrostatic slip-line state p1 = f(a/b): optimum inner vertex d and speeds
+    p1 = slipline.interaction_pressure(g.a1 / g.b1)
+    p_f, d, psi = ub.neighbour_contact_ub(g, p1)
+    b1c, c1 = np.array([g.b1, g.a1]), np.array([g.b1 - g.a1, 0.0])
+    f2, g2 = np.array([g.a2, g.b2]), np.array([0.0, g.b2 - g.a2])
+    _blocks(axs[2], [(([g.b1, 0], b1c, c1), "0.6"), ((b1c, c1, d), "C0"),
+                     (([0, g.b2], f2, g2), "0.6"), ((f2, g2, d), "C0"),
+                     ((O, c1, d, g2), "C2")], ["", "bcd", "", "fgd", "core ocdg"])
+    axs[2].annotate("outer block outside b-d-f", (0.55, 0.62), fontsize=7)
+    axs[2].set_title(f"mechanism F at p1 = {p1:.3f}: p2 = {p_f:.3f}, "
+                     f"u1/u2 = {np.cos(psi) / np.sin(psi):.2f}", fontsize=8)
+    for ax in axs:
+        ax.set_aspect("equal")
+    fig.tight_layout()
+    fig.savefig(out / "sketch_upper_bound_mechanisms.png", dpi=130)
+    plt.close(fig)
 
 
 def main(argv=None):
