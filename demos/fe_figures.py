@@ -3,6 +3,7 @@ this code, with the analytical curves beside them.
 
 Figures (one PNG each, in ``--out``):
 
+- fig02_fe: the mesh of the quarter and eighth cells with the boundary conditions;
 - fig04_fe: D versus a/b on the hydrostatic path, FE a1/b1 against Eqs. 12 and 14;
 - fig05a_fe: p/sigma_Y versus a/b, FE p1 (window means, raw points faint) against the
   slip-line curves (Prandtl, interaction field, Stage II);
@@ -319,13 +320,51 @@ def fig19(out, results, Ns, sigma_Y):
     return _save(fig, out, "fig19_fe_hardening.png")
 
 
+def fig02(out, base):
+    """Fig. 2: the mesh of the quarter cell (and the eighth cell used on the hydrostatic
+    path) with its boundary conditions: rollers on the symmetry lines, the rigid
+    frictionless plates at b1 = R0 exp(E1), b2 = R0 exp(E2), the free surface."""
+    from matplotlib.collections import PolyCollection
+
+    from compaction.compat import MPI, geometry_dofmap
+    from compaction.mesh import unit_cell
+
+    g = base.mesh
+    fig, axs = plt.subplots(1, 2, figsize=(10, 5))
+    for ax, eighth in zip(axs, (False, True)):
+        cell = unit_cell(g.radius, g.size, g.contact_ratio, eighth, g.order, MPI.COMM_SELF)
+        x = cell.mesh.geometry.x[:, :2]
+        tri = geometry_dofmap(cell.mesh)[:, :3]  # the vertices of the (curved) triangles
+        ax.add_collection(PolyCollection(x[tri], facecolor="none", edgecolor="0.3", lw=0.3))
+        R = g.radius
+        ax.plot([R, R], [0, 0.45 * R], color="C3", lw=3, label="rigid plate (frictionless)")
+        if not eighth:
+            ax.plot([0, 0.45 * R], [R, R], color="C3", lw=3)
+            ax.plot(np.zeros(9), np.linspace(0.05, 0.95, 9) * R, ">", color="C0", ms=5,
+                    label="symmetry: roller")
+        else:
+            t = np.linspace(0.05, 0.65, 7) * R
+            ax.plot(t, t, "o", color="C2", ms=4, mfc="none", label="symmetry y = x: sliding")
+        ax.plot(np.linspace(0.05, 0.95, 9) * R, np.zeros(9), "^", color="C0", ms=5,
+                label=None if not eighth else "symmetry: roller")
+        n = cell.mesh.topology.index_map(2).size_global
+        ax.set_title(f"{'eighth' if eighth else 'quarter'} cell: {n} P{g.order} triangles, "
+                     f"surface size {g.size:g} R0", fontsize=9)
+        ax.set_aspect("equal")
+        ax.set_xlim(-0.08 * R, 1.08 * R)
+        ax.set_ylim(-0.08 * R, 1.08 * R)
+        ax.legend(fontsize=7, loc="upper right")
+    fig.suptitle("Fig. 2: finite element mesh of the unit cell and its boundary conditions", fontsize=10)
+    return _save(fig, out, "fig02_fe_mesh.png")
+
+
 def draw_all(out, results, base, psis, Ns, window):
     sigma_Y, R0 = base.material.sigma_Y, base.mesh.radius
     D_target = base.path.target_density
     paths = {psi: results.get((0.0, psi)) for psi in psis}
     hyd = paths.get(45.0)
     label = f"h = {base.mesh.size:g} $R_0$"
-    written = [fig04(out, hyd, label), fig05a(out, hyd, label, sigma_Y, window), fig05b(out, hyd, label, sigma_Y)]
+    written = [fig02(out, base), fig04(out, hyd, label), fig05a(out, hyd, label, sigma_Y, window), fig05b(out, hyd, label, sigma_Y)]
     written += fig14(out, paths, R0, sigma_Y, D_target)
     written += fig15_16(out, paths, sigma_Y)
     written.append(fig19(out, results, Ns, sigma_Y))
