@@ -395,6 +395,10 @@ def main(argv=None, runner=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     results, failures = run_all(runs, base, psis, Ns, runner=runner)
+    from compaction.compat import MPI
+
+    if MPI.COMM_WORLD.rank != 0:  # under mpiexec the runs are parallel, the drawing is rank 0's
+        return 1 if failures else 0
     written = draw_all(out, results, base, psis, Ns, args.window)
     print(f"fe_figures: {len(written)} figures in {out} (runs in {runs}, {time.perf_counter() - t0:.1f} s)")
     if failures:

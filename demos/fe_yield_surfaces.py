@@ -53,6 +53,14 @@ def case_scene(path: str, D: float, mesh_size: float | None) -> Scene:
     return probe_scene(with_changes(Scene(name=f"{path} D = {D}"), **changes))
 
 
+def say(msg: str) -> None:
+    """Print on rank 0 only (the probes run on every rank under mpiexec)."""
+    from compaction.compat import MPI
+
+    if MPI.COMM_WORLD.rank == 0:
+        print(msg, flush=True)
+
+
 def run_case(scene: Scene, settings: ProbeSettings, out: pathlib.Path) -> dict:
     from dataclasses import asdict
 
@@ -61,11 +69,11 @@ def run_case(scene: Scene, settings: ProbeSettings, out: pathlib.Path) -> dict:
         data = read_yield_surface(done)
         if data["attrs"].get("scene") == scene_to_toml(scene) and \
                 json.loads(data["attrs"]["settings"]) == json.loads(json.dumps(asdict(settings))):
-            print(f"  reusing {done}")
+            say(f"  reusing {done}")
             return data
     t0 = time.perf_counter()
-    result = probe_yield_surface(scene, out, settings, log=lambda m: print("  " + m, flush=True))
-    print(f"  {scene.name}: {time.perf_counter() - t0:.1f} s -> {result.path}")
+    result = probe_yield_surface(scene, out, settings, log=lambda m: say("  " + m))
+    say(f"  {scene.name}: {time.perf_counter() - t0:.1f} s -> {result.path}")
     return read_yield_surface(result.path)
 
 
@@ -186,9 +194,13 @@ def main(argv=None) -> int:
         wanted += [(p, D) for p in ("hydrostatic", "closed-die") for D in (0.95, 0.98)]
     data = {}
     for path, D in wanted:
-        print(f"{path} D = {D}")
+        say(f"{path} D = {D}")
         data[path, D] = run_case(case_scene(path, D, mesh), settings, runs / f"{path}_D{D:.2f}")
     failed = [k for k, d in data.items() if not d["attrs"]["complete"]]
+    from compaction.compat import MPI
+
+    if MPI.COMM_WORLD.rank != 0:  # the drawing is rank 0's
+        return 1 if failed else 0
     figure([("hydrostatic", D, data["hydrostatic", D]) for D in (0.80, 0.85)],
            "Fig. 9 (FE): hydrostatic precompacts", "fig09_fe_yield_surfaces.png", out)
     figure([("closed-die", D, data["closed-die", D]) for D in (0.80, 0.85)],
