@@ -45,7 +45,7 @@ def pressure_curves():
         r2 = slipline.stage2_validity_ratio()
         ra = np.linspace(1e-3, rt, 20)
         ri = np.linspace(rt, rl, 24)
-        rs = np.linspace(r2, 0.999, 20)
+        rs = np.linspace(r2, slipline.stage2_upper_ratio(), 20)
         # 48 net intervals: pressures to ~5e-5 sigma_Y, far below the line width
         pi_ = np.array([slipline.interaction_pressure(r, n=48) for r in ri])
         ps = np.array([slipline.stage2_field(r).pressure for r in rs])
@@ -80,10 +80,8 @@ def plot_macroscopic_pressure(ax, normalised=True, prefix="", hexagonal=False):
     if hexagonal and normalised:
         from compaction.analytical import hexagonal as hexa
 
-        x, s, stage = hexa.mean_stress_curve()
-        for st, lab in ((1, "hexagonal array, Stage I"), (2, "hexagonal array, Stage II")):
-            m = stage == st
-            ax.plot(x[m], s[m], "g--" if st == 1 else "g-.", label=prefix + lab)
+        x, s = hexa.mean_stress_curve()
+        ax.plot(x, s, "g--", label=prefix + "hexagonal array, Stage I")
 
 
 def window_means(x, y, width):

@@ -278,27 +278,43 @@ def sketches(out):
     # Stage II field (Fig. 6c) at a/b = 0.7
     r = 0.7
     s = slipline.stage2_field(r)
-    fig, ax = plt.subplots(figsize=(5, 5))
-    P, Pp = np.array([r, 1.0]), np.array([1.0, r])
-    G = np.array([r, r])
-    H = P + (1 - r) * np.array([-1, -1]) / np.sqrt(2)
-    Q = np.array([r - s.pore_side, 1.0])
+    w, cx, X, Z = slipline._stage2_net(r, 48, nodes=True)
+    fig, axs = plt.subplots(1, 2, figsize=(10, 5))
+    ax = axs[0]
+    P, Pp, G = np.array([r, 1.0]), np.array([1.0, r]), np.array([r, r])
     ax.fill([P[0], Pp[0], 1, P[0]], [P[1], Pp[1], 1, P[1]], color="0.9")
+    ax.fill([P[0], Pp[0], G[0]], [P[1], Pp[1], G[1]], color="0.8")
     ax.plot([0, r], [1, 1], "k-", lw=3)
     ax.plot([1, 1], [0, r], "k-", lw=3)
-    ax.plot([P[0], Pp[0]], [P[1], Pp[1]], "k-")
     ax.plot([0, 1], [0, 1], "k:", lw=0.8)
-    for A, Bq in [(P, G), (Pp, G), (P, H), (H, Q), (P, Q)]:
-        ax.plot([A[0], Bq[0]], [A[1], Bq[1]], "b-")
-    w = np.linspace(-0.5 * np.pi, -0.75 * np.pi, 30)
-    ax.plot(P[0] + (1 - r) * np.cos(w), P[1] + (1 - r) * np.sin(w), "b-")
-    for lab, X in [("P", P), ("G", G), ("H", H), ("Q", Q), ("pore", (0.9, 0.93))]:
-        ax.annotate(lab, X, xytext=(3, 3), textcoords="offset points", fontsize=8)
+    jA = int(np.searchsorted(w, s.core_angle))
+    for M, c in ((lambda q: q, "b"), (lambda q: q[..., ::-1], "g")):  # contact 2, mirrored: contact 1
+        for i in range(0, X.shape[0], 6):
+            ax.plot(*M(X[i, : jA + 1]).T, c + "-", lw=0.4)
+        for j in range(0, jA + 1, 6):
+            ax.plot(*M(X[:, j]).T, c + "-", lw=0.4)
+            row = np.array([Z[i, j] for i in range(j + 1)])
+            ax.plot(*M(np.vstack([X[-1, j], row])).T, c + "-", lw=0.4)
+        ax.plot(*M(np.vstack([P, X[-1, 0], [r - s.pore_side, 1.0]])).T, c + "-", lw=0.8)
+        core = np.array([X[i, jA] for i in range(X.shape[0])] + [Z[i, jA] for i in range(jA + 1)])
+        ax.plot(*M(core).T, "k-", lw=1.6)
+    for lab, Xp in [("P", P), ("P'", Pp), ("G", G), ("Q", (r - s.pore_side, 1.0)), ("pore", (0.9, 0.93)),
+                    ("rigid core", (0.15, 0.3))]:
+        ax.annotate(lab, Xp, xytext=(3, 3), textcoords="offset points", fontsize=8)
     ax.set_aspect("equal")
     ax.set_xlim(-0.02, 1.05)
     ax.set_ylim(-0.02, 1.05)
-    ax.set_title(f"Fig. 6(c) reconstruction, a/b = {r}: p on PQ = "
-                 f"{s.plastic_pressure:.3f} sigma_Y", fontsize=8)
+    ax.set_title(f"Fig. 6(c) reconstruction, a/b = {r}: mean p = {s.pressure:.3f} sigma_Y", fontsize=8)
+    ax = axs[1]
+    for rr, ls in ((0.62, "--"), (0.7, "-"), (0.8, "-.")):
+        f = slipline.stage2_field(rr)
+        xs = np.concatenate([f.contact_x[::-1], [rr - f.pore_side, rr]])
+        ps = np.concatenate([f.contact_p[::-1], [f.plastic_pressure, f.plastic_pressure]])
+        ax.plot(xs / rr, ps, ls, label=f"a/b = {rr}: mean {f.pressure:.3f}")
+    ax.set_xlabel("x1 / a (0: contact centre, 1: pore corner)")
+    ax.set_ylabel("contact pressure / sigma_Y")
+    ax.legend(fontsize=8)
+    ax.set_title("contact pressure across the contact (Stage II)", fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "sketch_stage2_field.png", dpi=130)
     plt.close(fig)

@@ -314,10 +314,12 @@ def test_stage2_surface_has_a_corner_and_follows_the_slip_line_fields(tmp_path_f
     corner at the initial loading point", in "close agreement". Checked at mesh 0.05:
     (i) the strain directions psi = 30..60 all yield within 1 % of the loading point (a
     normal cone; a smooth surface has one direction) and the chords meet at < 135 deg;
-    (ii) along each FE point's ray its radius is 0.92-1.04 of the Stage II slip-line
+    (ii) along each FE point's ray its radius is 0.90-1.02 of the Stage II slip-line
     surface's (fields G-K of compaction.analytical, square pore of Eq. 14: a different
-    geometry from the FE's cusped pore, hence the band). Measured: cone 30..60 (all
-    probed), chord angle 91 deg, ratio 0.949-0.965 (mesh 0.05, 20 s)."""
+    geometry from the FE's cusped pore, hence the band): inside, as the paper finds, and
+    close. Measured: cone 30..60 (all probed), chord angle 91 deg, ratio 0.931-0.955
+    (mesh 0.05, 20 s); 0.938-0.956 at D = 0.95 and 0.952-0.974 at 0.98 on the default
+    mesh."""
     from compaction.analytical import yield_surfaces as ys
 
     out = shared_dir(tmp_path_factory, "probe095")
@@ -333,7 +335,7 @@ def test_stage2_surface_has_a_corner_and_follows_the_slip_line_fields(tmp_path_f
     rad_s = np.hypot(s.sigma1, s.sigma2)
     ang = np.arctan2(-t["Sigma2"], -t["Sigma1"])
     ratio = np.hypot(t["Sigma1"], t["Sigma2"]) / np.interp(ang, ang_s, rad_s)
-    assert np.all((ratio >= 0.92) & (ratio <= 1.04)), ratio
+    assert np.all((ratio >= 0.90) & (ratio <= 1.02)), ratio
 
 
 @pytest.mark.slow

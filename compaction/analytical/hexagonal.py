@@ -99,15 +99,16 @@ def stage2_material_angle(contact_ratio) -> float:
     return float(np.pi - np.arctan2(-face[1], face[0]))
 
 
-def stage2_pressure(contact_ratio) -> float:
-    """Contact pressure of the Fig. 6(c) construction around the triangular pore.
+def stage2_edge_pressure(contact_ratio) -> float:
+    """Contact pressure next to the triangular pore: 2k(1 + pi/3) = 2.364 sigma_Y.
 
-    The same field as for the square pore (slipline.stage2_field): a uniform triangle on the
-    stress-free pore face (p = k), a centred fan at the contact end turning the slip lines
-    from 45 deg to the face to 45 deg to the contact, through gamma - pi/2 = pi/3, and a
-    uniform triangle under the contact: p = 2k(1 + pi/3) = 2.364 sigma_Y, on a length s of
-    the contact; the rest of the contact, over the rigid core, is taken at the same
-    pressure (the assumption made for the square pore).  Valid for a >= s.
+    The outer part of the Fig. 6(c) construction around the triangular pore: a uniform
+    triangle on the stress-free pore face (p = k), a centred fan at the contact end
+    turning the slip lines from 45 deg to the face to 45 deg to the contact, through
+    gamma - pi/2 = pi/3, and a uniform triangle under the contact, on a length s of it;
+    valid for a >= s.  The square pore's field carries the plastic zone on to the contact
+    centre (``slipline.stage2_field``), which gives its mean pressure; that part is not
+    built for the triangular pore, so no hexagonal Stage II mean pressure is offered.
     """
     r = float(_check_range("contact_ratio a/b", contact_ratio, 0.0, FULL_CONTACT))
     r_min = stage2_validity_ratio()
@@ -123,45 +124,30 @@ def stage2_validity_ratio() -> float:
     return brentq(lambda r: r - float(pore_side(r)), 0.0, FULL_CONTACT, xtol=1e-15)
 
 
-def contact_pressure(contact_ratio, stage: str = "auto") -> float:
-    """p / sigma_Y versus a/b on the hexagonal array (Prandtl, interaction, Stage II).
+def contact_pressure(contact_ratio) -> float:
+    """p / sigma_Y versus a/b on the hexagonal array in Stage I (Prandtl, interaction).
 
     Prandtl up to the transition, then the Fig. 6(b) interaction field with neighbouring
     contacts 60 deg apart up to its limit a/b = 2 - sqrt(3) = tan 15 deg (fan angle pi/3,
-    p = 2k(1 + pi/3)), NaN in the gap, then the Stage II triangular-pore field.
+    p = 2k(1 + pi/3)); NaN beyond (no hexagonal Stage II mean pressure, see
+    ``stage2_edge_pressure``).
     """
     r = float(_check_range("contact_ratio a/b", contact_ratio, 0.0, FULL_CONTACT))
-    if stage not in ("auto", "I", "II"):
-        raise ValueError("stage must be 'auto', 'I' or 'II'")
-    if stage == "II":
-        return stage2_pressure(r)
     if r <= transition_ratio(half_angle=HALF_ANGLE):
         return prandtl_pressure()
     if r <= interaction_limit_ratio(HALF_ANGLE):
         return interaction_pressure(r, half_angle=HALF_ANGLE)
-    if stage == "I":
-        raise ValueError(f"contact_ratio a/b = {r} exceeds the hexagonal Stage I range "
-                         f"(0, {interaction_limit_ratio(HALF_ANGLE):.6f}]")
-    if r >= stage2_validity_ratio():
-        return stage2_pressure(r)
     return float("nan")
 
 
 def mean_stress_curve(num: int = 40, n: int = 48):
-    """Fig. 5(b), hexagonal array: (x, -Sigma_m, stage) with x = (D - D0)/(1 - D0).
-
-    Stage I points are spaced over (0, limit], Stage II points over [validity, full].
-    """
+    """Fig. 5(b), hexagonal array, Stage I: (x, -Sigma_m) with x = (D - D0)/(1 - D0)."""
     rl = interaction_limit_ratio(HALF_ANGLE)
     rt = transition_ratio(half_angle=HALF_ANGLE)
     out = []
     for r in np.linspace(1e-3, rl, num):
         p = prandtl_pressure() if r <= rt else interaction_pressure(r, n, HALF_ANGLE)
         D = float(relative_density_stage1(r))
-        out.append(((D - D0_HEXAGONAL) / (1 - D0_HEXAGONAL), -float(macroscopic_mean_stress(r, p)), 1))
-    for r in np.linspace(stage2_validity_ratio(), FULL_CONTACT, num // 2):
-        D = float(relative_density_stage2(r))
-        p = stage2_pressure(r)
-        out.append(((D - D0_HEXAGONAL) / (1 - D0_HEXAGONAL), -float(macroscopic_mean_stress(r, p)), 2))
-    x, s, st = (np.array(c) for c in zip(*out))
-    return x, s, st
+        out.append(((D - D0_HEXAGONAL) / (1 - D0_HEXAGONAL), -float(macroscopic_mean_stress(r, p))))
+    x, s = (np.array(c) for c in zip(*out))
+    return x, s

@@ -263,6 +263,45 @@ def interaction_pressure(contact_ratio: float, n: int = NET_INTERVALS,
     return interaction_field(contact_ratio, n, half_angle).pressure
 
 
+def interaction_family_pressure(contact_ratio: float, fan_angle: float, n: int = NET_INTERVALS,
+                                half_angle: float = SQUARE_HALF_ANGLE) -> tuple[float, float]:
+    """p / sigma_Y of the Fig. 6(b) construction for a *given* fan angle theta, without
+    the 45 deg condition: the block boundary (radius BD, then the beta-line xi = theta) is
+    cut where it first reaches the symmetry axis, at whatever angle, and p follows from
+    zero net force on the block along the axis.  Returns (p, angle at the axis in deg),
+    (nan, nan) if the line does not reach the axis within the net (eta <= theta).
+
+    ``interaction_field`` is the member whose line meets the axis at 45 deg; the tests show
+    it is also the member of least p (the 45 deg condition is the stationarity condition
+    of this family).
+    """
+    r, theta = float(contact_ratio), float(fan_angle)
+    e = _axis(half_angle)
+    xi, eta, X = two_arc_net(r, 1.0, theta, n=n)
+    line = X[-1]
+    side = line[:, 1] * e[0] - line[:, 0] * e[1]  # > 0 on the contact-2 side of the axis
+    cross = np.nonzero(side <= 0)[0]
+    if side[0] <= 0 or cross.size == 0:
+        return float("nan"), float("nan")
+    j = cross[0]
+    w = side[j - 1] / (side[j - 1] - side[j])
+    eta_e = eta[j - 1] + w * (eta[j] - eta[j - 1])
+    E = line[j - 1] + w * (line[j] - line[j - 1])
+    etas = np.concatenate([[0.0], eta[:j], [eta_e]])
+    poly = np.vstack([[r, 1.0], line[:j], E])
+    phi = alpha_angle(theta, etas)
+    ref = e / np.cos(half_angle)
+
+    def fd(pc):
+        return traction_force(poly, pc - 2 * K_SHEAR * (theta + etas), phi, ref) @ e
+
+    f0, f1 = fd(0.0), fd(1.0)
+    beta_dir = theta - 0.75 * np.pi - eta_e  # direction of the line at E
+    axis_dir = 0.5 * np.pi - half_angle
+    ang = abs((beta_dir - axis_dir + 0.5 * np.pi) % np.pi - 0.5 * np.pi)
+    return float(-f0 / (f1 - f0) + K_SHEAR), float(np.degrees(ang))
+
+
 @lru_cache(maxsize=8)
 def transition_ratio(n: int = NET_INTERVALS, half_angle: float = SQUARE_HALF_ANGLE) -> float:
     """a/b at which the interaction field gives the Prandtl pressure (Sec. 3.2)."""
@@ -281,9 +320,13 @@ class StageIIField:
 
     contact_ratio: float  #: a/b
     pore_side: float  #: s / b (Eq. 13)
-    plastic_pressure: float  #: p / sigma_Y on the plastic part of the contact
-    plastic_length: float  #: length of contact (from its corner) on the plastic triangle
-    pressure: float  #: mean contact pressure p / sigma_Y (see the assumption below)
+    plastic_pressure: float  #: p / sigma_Y on the outer part PQ of the contact, 2k(1 + pi/4)
+    plastic_length: float  #: |PQ| = s, the outer part of uniform pressure
+    pressure: float  #: mean contact pressure p / sigma_Y (contact force / a)
+    centre_pressure: float  #: p / sigma_Y at the contact centre x1 = 0
+    core_angle: float  #: w_A (rad): the P'-fan radial whose alpha-line bounds the rigid core
+    contact_x: np.ndarray  #: x1 / b along the contact, from Q (= a - s) to the centre
+    contact_p: np.ndarray  #: contact pressure there
 
 
 def stage2_validity_ratio() -> float:
@@ -291,30 +334,124 @@ def stage2_validity_ratio() -> float:
     return brentq(lambda r: r - float(np.sqrt(2.0) * (1.0 - r)), 0.0, 1.0, xtol=1e-15)
 
 
-def stage2_field(contact_ratio: float) -> StageIIField:
+def _meet(x1, d1, x2, d2):
+    """Intersection of the lines x1 + l d1 and x2 + m d2 (2D, closed form)."""
+    det = d1[0] * (-d2[1]) + d2[0] * d1[1]
+    rx, ry = x2[0] - x1[0], x2[1] - x1[1]
+    lam = (rx * (-d2[1]) + d2[0] * ry) / det
+    return (x1[0] + lam * d1[0], x1[1] + lam * d1[1])
+
+
+def _stage2_net(r: float, n: int, nodes: bool = False):
+    """Nodes of the Fig. 6(c) field (see ``stage2_field``): returns (w, contact_x), and
+    with ``nodes`` also the net X (n+1, n+1, 2) and the region Z (dict (i, j) -> point).
+
+    Labels: u along the P-fan (beta-radials), w along the P'-fan; alpha direction
+    phi = pi - u + w, p = k(1 + 2(u + w)).  X: the two-arc net on the fan arcs through G;
+    beyond the beta-line u = pi/4 (H -> X) the alpha-lines are straight (a simple wave, as
+    HQ is straight), of length r0 up to the line Q -> Y; below it the region Z up to the
+    contact, where phi = 3 pi/4 (45 deg to the frictionless contact) closes each row.
+    """
+    r0 = 1.0 - r
+    h = 0.25 * np.pi / n
+    c, sn = np.cos, np.sin
+
+    def ea(phi):
+        return (c(phi), sn(phi))
+
+    def eb(phi):
+        return (sn(phi), -c(phi))
+
+    def phi_of(u, w):
+        return np.pi - u + w
+
+    X = [[None] * (n + 1) for _ in range(n + 1)]
+    for i in range(n + 1):
+        X[i][0] = (r - r0 * sn(i * h), 1.0 - r0 * c(i * h))  # P-arc
+        X[0][i] = (1.0 - r0 * c(i * h), r - r0 * sn(i * h))  # P'-arc
+    for i in range(1, n + 1):
+        for j in range(1, n + 1):
+            pa = 0.5 * (phi_of((i - 1) * h, j * h) + phi_of(i * h, j * h))
+            pb = 0.5 * (phi_of(i * h, (j - 1) * h) + phi_of(i * h, j * h))
+            X[i][j] = _meet(X[i - 1][j], ea(pa), X[i][j - 1], eb(pb))
+    quarter = 0.25 * np.pi
+    row = []  # Q -> Y: the far ends of the straight alpha-lines of the simple wave
+    for j in range(n + 1):
+        d = ea(phi_of(quarter, j * h))
+        row.append((X[n][j][0] + r0 * d[0], X[n][j][1] + r0 * d[1]))
+    contact_x = np.empty(n + 1)
+    contact_x[0] = row[0][0]
+    prev = row  # Z[i - 1][j] for the current j, built column by column
+    Z = {(0, j): row[j] for j in range(n + 1)}
+    for j in range(1, n + 1):
+        for i in range(1, j + 1):
+            pa = 0.5 * (phi_of(quarter + (i - 1) * h, j * h) + phi_of(quarter + i * h, j * h))
+            if i < j:
+                pb = 0.5 * (phi_of(quarter + i * h, (j - 1) * h) + phi_of(quarter + i * h, j * h))
+                Z[i, j] = _meet(Z[i - 1, j], ea(pa), Z[i, j - 1], eb(pb))
+            else:
+                Z[i, j] = _meet(Z[i - 1, j], ea(pa), (0.0, 1.0), (1.0, 0.0))  # on x2 = b
+        contact_x[j] = Z[j, j][0]
+    del prev
+    if nodes:
+        return np.arange(n + 1) * h, contact_x, np.array(X), Z
+    return np.arange(n + 1) * h, contact_x
+
+
+STAGE2_INTERVALS = 96
+
+
+def stage2_field(contact_ratio: float, n: int = STAGE2_INTERVALS) -> StageIIField:
     """Stage II field of Fig. 6(c) for the square pore (reconstruction, docs/analytical.md).
 
-    The pore face through the contact corners P = (a, b) and P' = (b, a) is stress-free;
-    the uniform triangle on it (apex G = (a, a) on the diagonal) has p = k.  The centred
-    fan at P turns through pi/4 from PG (meets the diagonal at 45 deg) to PH (meets the
-    contact at 45 deg); the uniform triangle PHQ under the contact ends at Q = (a - s, b),
-    which lies on the contact only if a >= s (the paper's validity limit).  Hencky across
-    the fan gives the contact pressure 2k(1 + pi/4) on PQ.
-
-    Assumption (stated because the figure is missing): the part of the contact over the
-    rigid core, 0 <= x1 <= a - s, is taken to carry the same pressure, so that the mean
-    pressure equals the plastic one; the field by itself leaves that load indeterminate.
+    The pore face from P = (a, b) to P' = (b, a) is stress-free: the uniform triangle on
+    it (apex G = (a, a) on the diagonal, p = k) is the "dead" zone attached to the pore.
+    Centred fans of angle pi/4 and radius b - a at P and P' generate Hill's two-arc net
+    below G, symmetric about the diagonal, which its slip lines cross at 45 deg.  Beyond
+    the P-fan's last radius PH (at 45 deg to the contact) the uniform triangle PHQ puts
+    2k(1 + pi/4) on PQ, |PQ| = s (Eq. 13): the field needs a >= s, the paper's validity
+    limit.  Further in, a simple wave (straight alpha-lines) and the region under the
+    contact, where the slip lines meet the frictionless flat at 45 deg, carry the plastic
+    zone to the contact centre: the alpha-line through (0, b) at 45 deg bounds the rigid
+    core, which touches the contact only there (a core carrying part of the contact and
+    both symmetry lines could not move with the plate).  The contact pressure
+    k(2 + pi/2 + 4w) rises from 2k(1 + pi/4) at Q to the centre: non-uniform, as Sec. 3.2
+    says, and its mean rises with a/b.  Valid up to the a/b where the core line is the
+    P'-fan's last radius (w_A = pi/4), ``stage2_upper_ratio()``.
     """
     r = float(_check_range("contact_ratio a/b", contact_ratio, 0.0, 1.0))
     r_min = stage2_validity_ratio()
     if r < r_min - 1e-12:
         raise ValueError(f"contact_ratio a/b = {r} is below the Stage II field range "
-                         f"[{r_min:.6f}, 1]")
+                         f"[{r_min:.6f}, {stage2_upper_ratio():.6f}]")
     s = float(np.sqrt(2.0) * (1.0 - r))
-    p_free = K_SHEAR  # pressure in the stress-free pore-face triangle
-    p_c = p_free + 2 * K_SHEAR * (0.25 * np.pi) + K_SHEAR
-    return StageIIField(contact_ratio=r, pore_side=s, plastic_pressure=p_c,
-                        plastic_length=s, pressure=p_c)
+    w, cx = _stage2_net(r, n)
+    edge = 2.0 * K_SHEAR * (1.0 + 0.25 * np.pi)
+    if cx[-1] > 1e-12:
+        raise ValueError(f"contact_ratio a/b = {r} is above the Stage II field range "
+                         f"[{r_min:.6f}, {stage2_upper_ratio():.6f}]")
+    pc = K_SHEAR * (2.0 + 0.5 * np.pi + 4.0 * w)
+    # the contact from Q (w = 0) in to the centre x1 = 0 (w = w_A): x1 falls with w
+    inner = max(r - s, 0.0)
+    if inner > 0:
+        spline = CubicSpline(cx[::-1], w[::-1])
+        w_A = float(spline(0.0))
+        xs = np.linspace(0.0, inner, 2001)
+        p_in = K_SHEAR * (2.0 + 0.5 * np.pi + 4.0 * spline(xs))
+        force = float(np.trapezoid(p_in, xs)) + edge * s
+    else:
+        w_A, force = 0.0, edge * r
+    keep = cx > 1e-12
+    p_centre = K_SHEAR * (2 + 0.5 * np.pi + 4 * w_A)
+    return StageIIField(contact_ratio=r, pore_side=s, plastic_pressure=edge, plastic_length=s,
+                        pressure=force / r, centre_pressure=p_centre, core_angle=w_A,
+                        contact_x=np.append(cx[keep], 0.0), contact_p=np.append(pc[keep], p_centre))
+
+
+@lru_cache(maxsize=2)
+def stage2_upper_ratio(n: int = STAGE2_INTERVALS) -> float:
+    """Largest a/b of the Fig. 6(c) field: the core line is the P'-fan's last radius."""
+    return brentq(lambda r: _stage2_net(r, n)[1][-1], 0.7, 0.99, xtol=1e-12)
 
 
 # ---------------------------------------------------------------------------------------
@@ -325,14 +462,15 @@ def hydrostatic_contact_pressure(contact_ratio: float, stage: str = "auto") -> f
     """p / sigma_Y versus a/b for hydrostatic compaction (Fig. 5a, slip-line curves).
 
     ``stage='auto'``: Prandtl up to the transition, then the interaction field up to its
-    limit, NaN in the transition gap, then the Stage II field.  ``'I'`` forces the Stage I
+    limit, NaN in the transition gap, then the Stage II field up to its upper limit
+    (``stage2_upper_ratio``, NaN beyond).  ``'I'`` forces the Stage I
     answer (min of Prandtl and interaction), ``'II'`` the Stage II field.
     """
     r = float(_check_range("contact_ratio a/b", contact_ratio, 0.0, 1.0))
     if stage not in ("auto", "I", "II"):
         raise ValueError("stage must be 'auto', 'I' or 'II'")
-    if stage == "II":
-        return stage2_field(r).pressure
+    if stage == "II" or (stage == "auto" and r >= stage2_validity_ratio()):
+        return stage2_field(r).pressure if r <= stage2_upper_ratio() else float("nan")
     if r <= transition_ratio():
         return prandtl_pressure()
     if r <= interaction_limit_ratio():
@@ -340,8 +478,6 @@ def hydrostatic_contact_pressure(contact_ratio: float, stage: str = "auto") -> f
     if stage == "I":
         raise ValueError(f"contact_ratio a/b = {r} exceeds the Stage I field range "
                          f"(0, {interaction_limit_ratio():.6f}]")
-    if r >= stage2_validity_ratio():
-        return stage2_field(r).pressure
     return float("nan")
 
 

@@ -444,9 +444,10 @@ class PoreContactField:
     """Field I (or J) of Fig. 12: one contact against the free face of the adjacent pore."""
 
     wedge_angle: float  #: material angle at the contact corner P between contact and face
-    fan_angle: float  #: psi = wedge_angle - pi/2 (rad)
+    fan_angle: float  #: psi = wedge_angle - pi/2 (rad), the angle of the fan at P
     face_length: float  #: |PP'|, the free face of the pore from P to the other contact
-    pressure: float  #: p / sigma_Y on the contact, 2k(1 + psi)
+    edge_pressure: float  #: p / sigma_Y on the outer part PQ of the contact, 2k(1 + psi)
+    pressure: float  #: mean p / sigma_Y on the contact
 
 
 def pore_contact_field(a_punch: float, b_punch: float, a_other: float,
@@ -455,16 +456,16 @@ def pore_contact_field(a_punch: float, b_punch: float, a_other: float,
 
     Stage II geometry (Sec. 2.2, Eq. 11): the pore face runs from the contact corner
     P = (a_punch, b_punch) to the corner P' = (b_other, a_other) of the other contact and
-    is stress-free.  Reconstruction (docs/analytical.md): a uniform triangle on the face
-    (slip lines at 45 deg to it, p = k) is the rigid block attached to the pore; its
-    uniform stress satisfies zero net force identically.  The centred fan at P turns the
-    slip lines from 45 deg to the face to 45 deg to the (frictionless) contact, so its angle
-    is fixed at psi = gamma - pi/2, gamma the material angle at P; a uniform triangle under
-    the contact follows.  Hencky across the fan gives p = k + 2k psi + k = 2k(1 + psi), the
-    classical result for a flat die at the edge of a wedge of angle gamma (3 pi / 4 for
-    the square pore, p = 2k(1 + pi/4)).  The triangles fit only if the contact is at least
-    as long as the face (a_punch >= |PP'|, the a >= s of Sec. 3.2); the other contact sits
-    on the rigid core and does not enter, so the locus is the straight line p = const.
+    is stress-free.  Reconstruction (docs/analytical.md): the punching contact's half of
+    the Fig. 6(c) field (``slipline.stage2_field``) with the other contact at rest: the
+    uniform triangle on the face (p = k) attached to the pore, the fan at P of angle
+    psi = gamma - pi/2 (gamma the material angle at P: 3 pi/4 for the square pore), the
+    uniform triangle PHQ (2k(1 + psi) on PQ) and the plastic strip that reaches the
+    contact centre at 45 deg, outside the rigid core that carries the resting contact.
+    Its mean pressure is that of the Fig. 6(c) field, independent of the other contact's
+    load, so I is the line p2 = const (J: p1 = const), the Stage II analogues of the
+    Prandtl lines A and B; they cross at K.  Needs a >= |PP'| = s.  Only the hydrostatic
+    Stage II geometry (a1 = a2, b1 = b2) is covered, the one Sec. 4.5 probes.
     """
     for name, v in (("a_punch", a_punch), ("b_punch", b_punch), ("a_other", a_other),
                     ("b_other", b_other)):
@@ -473,6 +474,9 @@ def pore_contact_field(a_punch: float, b_punch: float, a_other: float,
     if a_punch >= b_other or a_other >= b_punch:
         raise ValueError("a_punch must be < b_other and a_other < b_punch (the pore "
                          "face must have positive length)")
+    if abs(a_punch / b_punch - a_other / b_other) > 1e-12 or abs(b_punch - b_other) > 1e-12 * b_punch:
+        raise ValueError("pore_contact_field covers the hydrostatic Stage II geometry only "
+                         "(a_punch = a_other, b_punch = b_other)")
     face = np.array([b_other - a_punch, a_other - b_punch])  # from P to P'
     face_len = float(np.hypot(*face))
     if a_punch < face_len - 1e-12:
@@ -482,7 +486,8 @@ def pore_contact_field(a_punch: float, b_punch: float, a_other: float,
     gamma = float(np.pi - np.arctan2(-face[1], face[0]))
     psi = gamma - 0.5 * np.pi
     return PoreContactField(wedge_angle=gamma, fan_angle=psi, face_length=face_len,
-                            pressure=2.0 * K_SHEAR * (1.0 + psi))
+                            edge_pressure=2.0 * K_SHEAR * (1.0 + psi),
+                            pressure=stage2_field(a_punch / b_punch).pressure)
 
 
 def slipline_yield_surface_stage2(relative_density: float, num: int = 181,

@@ -63,17 +63,18 @@ def test_interaction_softens_from_prandtl():
         sl.interaction_field(0.2, half_angle=1.0)
 
 
-def test_stage2_triangular_pore_field():
+def test_stage2_triangular_pore_edge():
     # the pore face meets the flat at a material angle of 150 deg, so the fan turns pi/3
-    # and p = 2k(1 + pi/3), the Stage I limit pressure (as 2k(1 + pi/4) on the square
-    # array); the field fits for a >= s = b - sqrt(3) a, i.e. a/b >= 1/(1 + sqrt 3)
+    # and the pressure next to the pore is 2k(1 + pi/3), the Stage I limit pressure (as
+    # 2k(1 + pi/4) on the square array); the field fits for a >= s = b - sqrt(3) a, i.e.
+    # a/b >= 1/(1 + sqrt 3)
     assert np.degrees(hx.stage2_material_angle(0.45)) == pytest.approx(150.0, abs=1e-9)
-    assert hx.stage2_pressure(0.45) == pytest.approx(2 * K * (1 + np.pi / 3), rel=1e-12)
+    assert hx.stage2_edge_pressure(0.45) == pytest.approx(2 * K * (1 + np.pi / 3), rel=1e-12)
     assert hx.stage2_validity_ratio() == pytest.approx(1 / (1 + np.sqrt(3)), abs=1e-12)
     assert hx.relative_density_stage2(hx.FULL_CONTACT) == pytest.approx(1.0, abs=1e-15)
-    assert np.isnan(hx.contact_pressure(0.3))  # the transition gap, as on the square array
+    assert np.isnan(hx.contact_pressure(0.3))  # beyond the Stage I limit
     with pytest.raises(ValueError, match="below the hexagonal Stage II"):
-        hx.stage2_pressure(0.3)
+        hx.stage2_edge_pressure(0.3)
 
 
 def test_mean_stress_equals_minus_p_when_dense():
@@ -84,19 +85,17 @@ def test_mean_stress_equals_minus_p_when_dense():
 
 def test_hexagonal_and_square_curves_of_fig5b():
     # Sec. 3.3: -Sigma_m against (D - D0)/(1 - D0) is "almost independent of the particle
-    # arrangement".  With the same constructions on both arrays the hexagonal curve lies
-    # 6-22 % above the square one in Stage I and 14-20 % in Stage II (docs/analytical.md);
-    # the test asserts the measured band [1.0, 1.3]: same ordering and within 30 %, which
-    # is what "almost independent" can mean on the paper's scale (0 to 2.4 sigma_Y).
-    x, s, stage = hx.mean_stress_curve(num=60)
-    ra, ri, pi_, rs, ps = figs.pressure_curves()
+    # arrangement".  With the same constructions on both arrays the hexagonal Stage I
+    # curve lies 6-22 % above the square one (docs/analytical.md); the test asserts the
+    # measured band [1.0, 1.3]: same ordering and within 30 %, which is what "almost
+    # independent" can mean on the paper's scale (0 to 2.4 sigma_Y).
+    x, s = hx.mean_stress_curve(num=60)
+    ra, ri, pi_, _, _ = figs.pressure_curves()
     r1 = np.concatenate([ra, ri])
     p1 = np.concatenate([np.full_like(ra, sl.prandtl_pressure()), pi_])
-    square = {1: (figs.normalised_density(geo.relative_density_hydrostatic_stage1(r1)), r1 * p1),
-              2: (figs.normalised_density(geo.relative_density_hydrostatic_stage2(rs)), rs * ps)}
-    for st, (xs, ss) in square.items():
-        m = (stage == st) & (x >= max(xs.min(), 0.01)) & (x <= xs.max())
-        assert m.sum() >= 10
-        ratio = s[m] / np.interp(x[m], xs, ss)
-        assert 1.0 <= ratio.min() and ratio.max() <= 1.3
-    assert np.all(np.diff(s[stage == 1]) > 0) and np.all(np.diff(s[stage == 2]) > 0)
+    xs = figs.normalised_density(geo.relative_density_hydrostatic_stage1(r1))
+    m = (x >= 0.01) & (x <= xs.max())
+    assert m.sum() >= 20
+    ratio = s[m] / np.interp(x[m], xs, r1 * p1)
+    assert 1.0 <= ratio.min() and ratio.max() <= 1.3
+    assert np.all(np.diff(s) > 0)

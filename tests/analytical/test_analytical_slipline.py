@@ -99,10 +99,48 @@ def test_stage2_validity():
         sl.stage2_field(0.5)
 
 
-def test_stage2_pressure_near_fe_start():
-    # Paper: the Stage II contact pressure rises "from about 2.1 sigma_Y"; the reconstructed
-    # field gives 2k(1 + pi/4) = 2.06 on its plastic part; "about" -> 0.05
-    assert sl.stage2_field(0.6).plastic_pressure == pytest.approx(2.1, abs=0.05)
+def test_stage2_pressure_starts_near_2_1_and_rises():
+    # Paper (Sec. 3.2): in Stage II the contact pressure is not uniform across the contact,
+    # and the mean rises with a/b "from a value of about 2.1 sigma_Y".  The field starts at
+    # 2k(1 + pi/4) = 2.062 at its validity limit ("about" 2.1 -> 0.05), the pressure is
+    # 2k(1 + pi/4) next to the pore and higher towards the centre, and the mean rises
+    # monotonically (2.13 at D = 0.95, 2.44 at D = 0.98).
+    r0 = sl.stage2_validity_ratio()
+    f0 = sl.stage2_field(r0 + 1e-9)
+    assert f0.pressure == pytest.approx(2.1, abs=0.05)
+    assert f0.pressure == pytest.approx(2 * sl.K_SHEAR * (1 + np.pi / 4), abs=1e-6)
+    r = np.linspace(r0 + 0.01, sl.stage2_upper_ratio() - 1e-3, 8)
+    p = np.array([sl.stage2_field(x).pressure for x in r])
+    assert np.all(np.diff(p) > 0)
+    f = sl.stage2_field(0.7)
+    assert f.plastic_pressure == pytest.approx(2 * sl.K_SHEAR * (1 + np.pi / 4), rel=1e-12)
+    assert np.all(np.diff(f.contact_p) > 0) and np.all(np.diff(f.contact_x) < 0)  # rises inwards
+    assert f.contact_x.min() <= 1e-12 and f.centre_pressure > f.pressure > f.plastic_pressure
+
+
+@pytest.mark.parametrize("r", [0.6, 0.7, 0.8, 0.87])
+def test_stage2_field_is_the_interaction_field_at_one_minus_a_over_b(r):
+    # Measured, not derived: the mean pressure of the Stage II field at a/b equals that of
+    # the Stage I interaction field (Fig. 6b) at 1 - a/b, to the nets' discretisation error
+    # (96 and 160 intervals: 1e-5), and the two validity ranges map onto each other
+    # (2 - sqrt(2) <-> sqrt(2) - 1).  Two constructions coded independently (different
+    # nets, labels and force evaluations) agreeing to 1e-5 checks both.
+    if 1 - r <= sl.interaction_limit_ratio():
+        assert sl.stage2_field(r).pressure == pytest.approx(sl.interaction_pressure(1 - r), abs=1e-5)
+    assert sl.stage2_validity_ratio() == pytest.approx(1 - sl.interaction_limit_ratio(), abs=1e-12)
+
+
+def test_stage2_upper_limit_and_convergence():
+    # the field reaches the contact centre only while the core line is within the P'-fan
+    # (w_A <= pi/4): a/b <= 0.8807 (D <= 0.9929); above, no field, NaN on the Fig. 5a curve
+    ru = sl.stage2_upper_ratio()
+    assert 0.85 < ru < 0.9
+    assert sl.stage2_field(ru - 1e-6).core_angle == pytest.approx(np.pi / 4, abs=1e-3)
+    with pytest.raises(ValueError, match="above the Stage II"):
+        sl.stage2_field(ru + 0.01)
+    assert np.isnan(sl.hydrostatic_contact_pressure(0.95))
+    # 96 intervals (the default) against 192: the mean pressure to 1e-5
+    assert sl.stage2_field(0.75).pressure == pytest.approx(sl.stage2_field(0.75, n=192).pressure, abs=1e-5)
 
 
 def test_macroscopic_pressure_eq15_rises_with_density():
@@ -116,3 +154,27 @@ def test_transition_gap_is_nan_and_bad_input_raises():
     assert np.isnan(sl.hydrostatic_contact_pressure(0.5))
     with pytest.raises(ValueError, match="a/b"):
         sl.hydrostatic_contact_pressure(1.5)
+
+
+@pytest.mark.parametrize("r, half_angle", [(0.15, np.pi / 4), (0.25, np.pi / 4), (0.35, np.pi / 4),
+                                           (0.2, np.pi / 6)])
+def test_45_degree_condition_is_the_least_pressure_member(r, half_angle):
+    # Drop the 45 deg condition at E and let the fan angle theta run: the block boundary is
+    # cut wherever it reaches the symmetry axis and p follows from the same force balance.
+    # The member of least p is the Fig. 6(b) field: same theta to 1e-4 rad (the bounded
+    # search's tolerance is 1e-7; the net's 160 intervals limit it) and the same p to
+    # 1e-6, on the square and the hexagonal arrays.  So the 45 deg crossing is not an
+    # extra assumption but the stationarity condition of the family.
+    from scipy.optimize import minimize_scalar
+
+    f = sl.interaction_field(r, half_angle=half_angle)
+    res = minimize_scalar(lambda t: sl.interaction_family_pressure(r, t, half_angle=half_angle)[0],
+                          bounds=(f.fan_angle - 0.2, f.fan_angle + 0.2), method="bounded",
+                          options={"xatol": 1e-7})
+    assert res.x == pytest.approx(f.fan_angle, abs=1e-4)
+    assert res.fun == pytest.approx(f.pressure, abs=1e-6)
+    p, angle = sl.interaction_family_pressure(r, f.fan_angle, half_angle=half_angle)
+    assert angle == pytest.approx(45.0, abs=1e-3)
+    # members away from the optimum carry more
+    assert sl.interaction_family_pressure(r, f.fan_angle + 0.1, half_angle=half_angle)[0] > f.pressure + 1e-3
+    assert sl.interaction_family_pressure(r, f.fan_angle - 0.1, half_angle=half_angle)[0] > f.pressure + 1e-3
