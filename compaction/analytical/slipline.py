@@ -381,8 +381,7 @@ def _stage2_net(r: float, n: int, nodes: bool = False):
         row.append((X[n][j][0] + r0 * d[0], X[n][j][1] + r0 * d[1]))
     contact_x = np.empty(n + 1)
     contact_x[0] = row[0][0]
-    prev = row  # Z[i - 1][j] for the current j, built column by column
-    Z = {(0, j): row[j] for j in range(n + 1)}
+    Z = {(0, j): row[j] for j in range(n + 1)}  # built column by column
     for j in range(1, n + 1):
         for i in range(1, j + 1):
             pa = 0.5 * (phi_of(quarter + (i - 1) * h, j * h) + phi_of(quarter + i * h, j * h))
@@ -392,7 +391,6 @@ def _stage2_net(r: float, n: int, nodes: bool = False):
             else:
                 Z[i, j] = _meet(Z[i - 1, j], ea(pa), (0.0, 1.0), (1.0, 0.0))  # on x2 = b
         contact_x[j] = Z[j, j][0]
-    del prev
     if nodes:
         return np.arange(n + 1) * h, contact_x, np.array(X), Z
     return np.arange(n + 1) * h, contact_x
