@@ -148,6 +148,19 @@ def traction_force(points, p, phi, reference, mirror: bool = False):
     return np.einsum("nij,nj->i", sig, nrm)
 
 
+def boundary_force(points, theta, etas, reference, mirror: bool = False):
+    """Force on a rigid block across the line xi = theta of the net, as (f0, g).
+
+    ``points`` is the polyline, ``etas`` its eta values; the force is f0 + g p_C, affine in
+    the unknown pressure p_C of the net (Hencky: p = p_C - 2k(theta + eta)).  Used by
+    every block balance here and in yield_surfaces.
+    """
+    phi = alpha_angle(theta, etas)
+    base = -2 * K_SHEAR * (theta + np.asarray(etas))
+    f0 = traction_force(points, base, phi, reference, mirror)
+    return f0, traction_force(points, base + 1.0, phi, reference, mirror) - f0
+
+
 # ---------------------------------------------------------------------------------------
 # Fig. 6(b): contact-contact interaction field
 # ---------------------------------------------------------------------------------------
@@ -239,17 +252,10 @@ def interaction_field(contact_ratio: float, n: int = NET_INTERVALS,
     poly = np.vstack([B, pts])
     # the straight radius BD is a beta-line of the fan: phi, p constant on it
     etas = np.concatenate([[0.0], eta])
-    phi = alpha_angle(theta, etas)
     ed = _axis(half_angle)
     ref = ed / np.cos(half_angle)  # the pore corner of the cell: the block's side
-
-    def fd(pc):
-        pr = pc - 2 * K_SHEAR * (theta + etas)
-        return traction_force(poly, pr, phi, ref) @ ed
-
-    f0 = fd(0.0)
-    f1 = fd(1.0)
-    pc = -f0 / (f1 - f0)
+    f0, g = (f @ ed for f in boundary_force(poly, theta, etas, ref))
+    pc = -f0 / g
     beta_fs = np.arctan(r)  # free surface at B is inclined by atan(a/b) to the flat
     corner_angle = 0.75 * np.pi - theta - beta_fs
     return InteractionField(contact_ratio=r, fan_angle=theta, pressure=pc + K_SHEAR,
@@ -289,17 +295,11 @@ def interaction_family_pressure(contact_ratio: float, fan_angle: float, n: int =
     E = line[j - 1] + w * (line[j] - line[j - 1])
     etas = np.concatenate([[0.0], eta[:j], [eta_e]])
     poly = np.vstack([[r, 1.0], line[:j], E])
-    phi = alpha_angle(theta, etas)
-    ref = e / np.cos(half_angle)
-
-    def fd(pc):
-        return traction_force(poly, pc - 2 * K_SHEAR * (theta + etas), phi, ref) @ e
-
-    f0, f1 = fd(0.0), fd(1.0)
+    f0, g = (f @ e for f in boundary_force(poly, theta, etas, e / np.cos(half_angle)))
     beta_dir = theta - 0.75 * np.pi - eta_e  # direction of the line at E
     axis_dir = 0.5 * np.pi - half_angle
     ang = abs((beta_dir - axis_dir + 0.5 * np.pi) % np.pi - 0.5 * np.pi)
-    return float(-f0 / (f1 - f0) + K_SHEAR), float(np.degrees(ang))
+    return float(-f0 / g + K_SHEAR), float(np.degrees(ang))
 
 
 @lru_cache(maxsize=8)

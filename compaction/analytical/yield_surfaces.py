@@ -44,11 +44,11 @@ from .slipline import (
     K_SHEAR,
     alpha_angle,
     beta_line,
+    boundary_force,
     prandtl_pressure,
     stage2_contact_ratio,
     stage2_field,
     stress_on_net,
-    traction_force,
     two_arc_net,
 )
 
@@ -104,15 +104,8 @@ def opposing_contact_locus(a_punch: float, b_punch: float, a_lat: float, b_lat: 
     eta, pts = beta_line(a_punch, b_punch, theta, theta, n)
     poly = np.vstack([[a_punch, b_punch], pts])
     etas = np.concatenate([[0.0], eta])
-    phi = alpha_angle(theta, etas)
-    ref = np.array([b_lat, 0.0])
-
-    def fx(pc):
-        return traction_force(poly, pc - 2 * K_SHEAR * (theta + etas), phi, ref)[0]
-
-    f0, f1 = fx(0.0), fx(1.0)
-    # f0 + (f1 - f0) pC = p_lat a_lat, p_punch = pC + k
-    slope = f1 - f0
+    f0, slope = (f[0] for f in boundary_force(poly, theta, etas, np.array([b_lat, 0.0])))
+    # f0 + slope pC = p_lat a_lat, p_punch = pC + k
     return OpposingContactLocus(c0=K_SHEAR - f0 / slope, c1=a_lat / slope,
                                 fan_angle=theta, outer_line=poly)
 
@@ -168,12 +161,7 @@ def neighbour_state(geom: StageIGeometry, phi: float, guess=None,
     def side(a, b, t, eta_end, mirror):
         eta, pts = beta_line(a, b, t, max(eta_end, 0.0), n)
         poly = np.vstack([[a, b], pts])
-        etas = np.concatenate([[0.0], eta])
-        phis = alpha_angle(t, etas)
-        f0 = traction_force(poly, -2 * K_SHEAR * (t + etas), phis, ref, mirror)
-        g = traction_force(poly, np.ones_like(etas), phis, ref, mirror) - \
-            traction_force(poly, np.zeros_like(etas), phis, ref, mirror)
-        return f0, g
+        return boundary_force(poly, t, np.concatenate([[0.0], eta]), ref, mirror)
 
     f2, g2 = side(a2, b2, t2, t2 - phi, False)
     f1, g1 = side(a1, b1, t1, t1 - (half - phi), True)
@@ -256,19 +244,11 @@ def _one_sided_pieces(a, b, other, theta, eta_end, n):
     """Block boundary and the force on the block, f0 + g p_C (see one_sided_...)."""
     eta, pts = beta_line(a, b, theta, eta_end, n)
     poly = np.vstack([[a, b], pts])
-    etas = np.concatenate([[0.0], eta])
-    phis = alpha_angle(theta, etas)
     ref = 10.0 * np.array([other[0], b])  # far out in the pore: the block's side
-    straight = np.vstack([pts[-1], other])
-    ones = np.ones(2)
-
-    def force(pc):
-        on_net = traction_force(poly, pc - 2 * K_SHEAR * (theta + etas), phis, ref)
-        p_end = pc - 2 * K_SHEAR * (theta + eta_end)
-        return on_net + traction_force(straight, p_end * ones, phis[-1] * ones, ref)
-
-    f0 = force(0.0)
-    return poly, f0, force(1.0) - f0
+    # the net part, then the straight alpha-line E -> corner at the constant state of E
+    f0, g = boundary_force(poly, theta, np.concatenate([[0.0], eta]), ref)
+    s0, s_g = boundary_force(np.vstack([pts[-1], other]), theta, np.full(2, eta_end), ref)
+    return poly, f0 + s0, g + s_g
 
 
 def _corner_eta(a, b, other, theta, n):
