@@ -120,9 +120,12 @@ class SolverSpec:
     easy_iterations: int = 6
     max_iterations: int = 40
     # Newton stops when the residual (nodal forces) is below this x sigma_Y R0 (force per
-    # unit thickness): 1e-5 of the plate force at D = 0.95 (F ~ 1.3 sigma_Y R0), 3e-4 of
-    # the first contacts' (benchmarks/README.md: Sigma_m within 0.02 % of 1e-8's)
-    force_tolerance: float = 1e-5
+    # unit thickness; sigma_Y R0^2 in 3D). 1e-8: a looser stop leaves the stresses defined
+    # only to about the tolerance, and which of those answers a run lands on depends on
+    # round-off: at 1e-5, 2 ranks gave yield points 1e-5 from the serial ones, and the
+    # Sigma_m window means moved 0.4 % (benchmarks/results/sensitivity_solver.force_tolerance.md),
+    # for 9 % fewer iterations and no measurable wall time
+    force_tolerance: float = 1e-8
     # stop (with the reason) once a cell is stretched this much relative to its initial
     # shape (largest/smallest singular value of the mesh motion); the default mesh reaches
     # 5.1 at D = 0.99 (observers/quality.py)

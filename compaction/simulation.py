@@ -64,7 +64,9 @@ class UnitCell:
 
     columns = COLUMNS  # of the history (the other arrays' cells have their own)
 
-    def __init__(self, scene: Scene, comm=MPI.COMM_WORLD):
+    def __init__(self, scene: Scene, comm=MPI.COMM_WORLD, cell_mesh=None):
+        """``cell_mesh``: a ``mesh.UnitCellMesh`` of the scene's cell made elsewhere (the
+        probe's ``mesh.mirrored_quarter_cell``); by default the scene's gmsh cell."""
         self.scene = scene = validate(scene)
         if scene.array.kind != "square":
             raise ValueError(f"UnitCell is the square array's cell, not array.kind = {scene.array.kind!r}: "
@@ -73,7 +75,10 @@ class UnitCell:
         m = scene.material
         self.material = J2Material.from_yield_strain(m.sigma_Y, m.yield_strain, m.nu, m.N)
         self.R0 = R0 = scene.mesh.radius
-        self.cell = unit_cell(R0, scene.mesh.size, scene.mesh.contact_ratio, self.eighth, scene.mesh.order, comm)
+        if cell_mesh is not None and cell_mesh.eighth != self.eighth:
+            raise ValueError("cell_mesh is not the scene's cell (eighth / quarter)")
+        self.cell = cell_mesh or unit_cell(R0, scene.mesh.size, scene.mesh.contact_ratio, self.eighth,
+                                           scene.mesh.order, comm)
         plates = [Plate((1.0, 0.0), SURFACE, R0, "x1")]
         dirichlet = [Dirichlet(1, tag=SYMMETRY_Y)]
         lines = []

@@ -140,7 +140,7 @@ def test_checkpoint_restore_gives_a_bit_identical_continuation():
     P.restore(cp)
     assert np.array_equal(P.mesh.geometry.x, cp.geometry)
     assert [float(b.value) for b in P.plate_positions] == list(b0)
-    for key, f in P._state_functions().items():  # the whole state is back, bit for bit
+    for key, f in P.state_functions().items():  # the whole state is back, bit for bit
         assert np.array_equal(f.x.array, cp.arrays[key]), key
     second = increment()
     for key in first:
@@ -266,11 +266,13 @@ def test_a_probe_that_does_not_yield_is_recorded_and_the_others_go_on(tmp_path):
 
 @pytest.mark.mpi
 def test_probes_shared_over_groups_give_the_serial_surface_in_one_file(tmp_path_factory):
-    """One rank per probe: on 2 ranks two groups, each precompacting for itself and taking
-    probes from the shared list. Every yield point equals the serial one to 1e-6 of
-    |Sigma_L| (the issue's bound; each group does the serial computation, so measured:
-    bit for bit), the increments are the same, and rank 0's one file holds every probe
-    (read back equal to the returned results), with no claim board or part file left."""
+    """One rank per probe: on 2 ranks two groups; the precompaction and the unloading run
+    once on both ranks (the eighth cell), the unloaded state is handed to each group's
+    mirrored quarter cell, and the groups take the probes from the shared list. Every
+    yield point equals the serial one to 1e-6 of |Sigma_L| (the issue's bound; measured
+    6e-13: the two-rank precompaction's round-off, through a Newton stop at 1e-8), the
+    increments are the same, and rank 0's one file holds every probe (read back equal to
+    the returned results), with no claim board or part file left."""
     comm = MPI.COMM_WORLD
     base = shared_dir(tmp_path_factory, "probe_groups")
     settings = ProbeSettings(angles=(-60.0, 0.0, 45.0, 150.0))
@@ -290,7 +292,8 @@ def test_probes_shared_over_groups_give_the_serial_surface_in_one_file(tmp_path_
         assert sorted(data["probes"]) == sorted(settings.angles)
         for p in par.probes:
             np.testing.assert_array_equal(data["probes"][p.psi]["Sigma2"], p.history["Sigma2"])
-        np.testing.assert_array_equal(data["yield_points"]["Sigma1"], ser.points()["Sigma1"])
+        for k in ("Sigma1", "Sigma2"):
+            assert np.nanmax(np.abs(data["yield_points"][k] - ser.points()[k])) <= 1e-6 * SL
         left = sorted(x.name for x in par.path.parent.iterdir())
         assert left == ["scene.toml", "yield_points.csv", "yield_surface.h5"], left
     comm.barrier()

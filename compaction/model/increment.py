@@ -304,7 +304,9 @@ class IncrementalProblem:
             self.before_residual()
 
     # -- checkpoint / restore ------------------------------------------------------------
-    def _state_functions(self) -> dict:
+    def state_functions(self) -> dict:
+        """Every function carried from one increment to the next, by name (what a
+        ``Checkpoint`` copies)."""
         funcs = {"u": self.u, "du": self.du, **self.state.functions()}
         for i, g in enumerate(self._dirichlet_data):
             funcs[f"dirichlet{i}"] = g
@@ -314,14 +316,14 @@ class IncrementalProblem:
         """The complete state of the problem (see ``Checkpoint``), copied."""
         return Checkpoint(
             geometry=self.mesh.geometry.x.copy(),
-            arrays={k: f.x.array.copy() for k, f in self._state_functions().items()},
+            arrays={k: f.x.array.copy() for k, f in self.state_functions().items()},
             plate_positions=tuple(float(b.value) for b in self.plate_positions),
         )
 
     def restore(self, cp: Checkpoint) -> None:
         """Put the problem back in the state of ``cp`` (taken from this problem), in place:
         the compiled forms and the solver keep pointing at the same arrays."""
-        funcs = self._state_functions()
+        funcs = self.state_functions()
         if set(funcs) != set(cp.arrays) or cp.geometry.shape != self.mesh.geometry.x.shape:
             raise ValueError("checkpoint does not belong to this problem")
         self.mesh.geometry.x[:] = cp.geometry

@@ -27,7 +27,8 @@ Eqs. 2-6), step by step (``probe_yield_surface`` does them all):
    path instead would not do: after closed-die loading (E1 fixed) reversing it leaves a
    lateral stress Sigma1 locked in.
 3. The unloaded state is checkpointed (``IncrementalProblem.checkpoint``) and every probe
-   starts from it by ``restore``; the precompaction runs once.
+   starts from it by ``restore``; the precompaction runs once (under MPI with several
+   groups of ranks, once for all of them: ``model.handoff``).
 4. ``reload``: from the unloaded plate positions b_u the plates follow the proportional
    strain path dE1 = dE2 tan(psi), E_i - E_iu = -t (sin psi, cos psi), t >= 0. For
    0 <= psi <= 90 both plates advance (or one stands still); for psi < 0 plate 1
@@ -66,10 +67,11 @@ import numpy as np
 
 from compaction.compat import MPI, software_versions
 from compaction.faults import check_writable_on
+from compaction.model.handoff import hand_over, localise, mirrored_across_diagonal
 from compaction.probe.criterion import YieldPoint, limit_yield, tangents
 from compaction.probe.settings import ProbeSettings, probe_scene, validate_settings
 from compaction.probe.store import SurfaceStore, points_table
-from compaction.scene import Scene, scene_to_toml, validate
+from compaction.scene import Scene, scene_to_toml, validate, with_changes
 from compaction.simulation import UnitCell, advance, step_control
 from compaction.solver.stepping import SolveFailure, StepControl
 from compaction.strain_path import StrainPath, compaction_path
@@ -88,7 +90,7 @@ def _stress(row: dict) -> np.ndarray:
 
 @dataclass
 class Precompact:
-    cell: UnitCell  # the quarter cell, at the loaded state
+    cell: UnitCell | None  # the quarter cell, at the loaded state (None once handed over)
     rows: list  # the loading history, one row per increment (UnitCell.measure)
     wall_time: float
 
@@ -97,10 +99,21 @@ class Precompact:
         return self.rows[-1]
 
 
-def precompact(scene: Scene, comm=MPI.COMM_WORLD) -> Precompact:
-    """Compact the quarter cell along the scene's path to its target (Secs. 2.1, 5)."""
+def on_eighth_cell(scene: Scene) -> bool:
+    """Whether the precompaction runs on the eighth cell: when the scene's own run would
+    (the hydrostatic path, mesh.cell "auto" or "eighth"). The probes then use the quarter
+    cell made of that eighth cell and its mirror image (``quarter_cell``)."""
+    return validate(scene).uses_eighth_cell
+
+
+def precompact(scene: Scene, comm=MPI.COMM_WORLD, eighth: bool | None = None) -> Precompact:
+    """Compact the unit cell along the scene's path to its target (Secs. 2.1, 5): the
+    eighth cell if ``eighth`` (default ``on_eighth_cell``: half the unknowns and a third of
+    the quarter cell's time, as the hydrostatic state is symmetric about y = x), else the
+    quarter cell."""
     t0 = time.perf_counter()
-    scene = probe_scene(scene)
+    eighth = on_eighth_cell(scene) if eighth is None else eighth
+    scene = with_changes(scene, mesh={"cell": "eighth"}) if eighth else probe_scene(scene)
     cell = UnitCell(scene, comm)
     path, t_end = compaction_path(scene)
     rows = []
@@ -110,6 +123,35 @@ def precompact(scene: Scene, comm=MPI.COMM_WORLD) -> Precompact:
         cell.destroy()
         raise ProbeFailure(f"precompaction failed: {err}") from err
     return Precompact(cell, rows, time.perf_counter() - t0)
+
+
+def quarter_cell(pre: Precompact | None, scene: Scene, eighth: bool, world, comm) -> UnitCell:
+    """The quarter cell at the precompacted state, on ``comm`` (collective on ``world``).
+
+    ``pre``'s cell lives on the first ranks of ``world`` (None on the others; it is
+    destroyed here). Its state is handed over by original cell index (``model.handoff``)
+    to a new quarter cell on ``comm``: the gmsh quarter cell, or, after an eighth-cell
+    precompaction (``eighth``), ``mesh.mirrored_quarter_cell`` carrying the state and its
+    mirror image.
+    """
+    from compaction.mesh import mirrored_quarter_cell
+
+    quarter_scene = probe_scene(scene)
+    source = pre.cell if pre is not None else None
+    if source is not None and source.eighth != eighth:
+        raise ValueError("the precompacted cell is not the one said")
+    state = hand_over(source.problem if source else None, source.problem.checkpoint() if source else None,
+                      source.problem.mesh.comm if source else None, world)
+    m = quarter_scene.mesh
+    cell_mesh = mirrored_quarter_cell(m.radius, m.size, m.contact_ratio, m.order, comm) if eighth else None
+    cell = UnitCell(quarter_scene, comm, cell_mesh)
+    if eighth:
+        state = mirrored_across_diagonal(state, cell.problem)
+    cell.problem.restore(localise(cell.problem, state))
+    if source is not None:
+        source.destroy()
+        pre.cell = None
+    return cell
 
 
 # --------------------------------------------------------------------------- 2. unload
@@ -130,10 +172,19 @@ def unload(cell: UnitCell, settings: ProbeSettings = ProbeSettings()) -> Unloade
     """Move the plates back until Sigma = unload_fraction * Sigma_loaded (Sec. 4.3).
 
     Unknowns e = ln(b / b_loaded) >= 0 (the retraction strains). The starting Jacobian
-    dSigma/de is measured by two elastic trials (one plate at a time, by a tenth of the
+    dSigma/de is measured by elastic trials (one plate at a time, by a tenth of the
     matrix yield strain); then Broyden's secant updates. A trial that opens a contact
     (its force is exactly zero, where the map has no slope) is pulled back halfway to the
     last good point. Leaves the problem at the unloaded state.
+
+    On the eighth cell (a hydrostatic precompact, symmetric about y = x) the plates
+    retract together, e1 = e2, and the iteration is the same on the one unknown (the
+    stiffness stored is then the 1 x 1 dSigma1/de along e1 = e2).
+
+    Each trial unloads in three equal steps, whatever the Newton iterations: a step
+    length that followed the iteration counts would let round-off (which can change a
+    count by one) change the path, and with reverse yielding at the contact edges the
+    end state with it (measured: 1.5e-5 sigma_Y between 1 and 2 ranks).
     """
     t0 = time.perf_counter()
     problem = cell.problem
@@ -142,23 +193,24 @@ def unload(cell: UnitCell, settings: ProbeSettings = ProbeSettings()) -> Unloade
     SL = _stress(cell.measure(StrainPath.between(cell.R0, bL, (0.0, 0.0)), 0.0))
     if np.any(SL >= 0):
         raise ProbeFailure(f"the loaded state has an open contact (Sigma = {SL}); nothing to unload")
-    target = settings.unload_fraction * SL
+    n = 1 if cell.eighth else 2
+    target = settings.unload_fraction * SL[:n]
     tol = settings.unload_tolerance * np.abs(SL).max()
-    control = StepControl(initial=0.25, maximum=0.5, minimum=1e-4, grow=2.0, easy_iterations=8)
+    third = 1.0 / 3.0
+    control = StepControl(initial=third, maximum=third, minimum=1e-4, grow=1.0, easy_iterations=0)
 
     def trial(e):
         problem.restore(loaded)
-        path = StrainPath.between(cell.R0, bL, e)
+        path = StrainPath.between(cell.R0, bL, np.resize(e, 2))
         try:
             t = advance(cell, path, 1.0, control)
         except SolveFailure as err:
-            raise ProbeFailure(f"unloading to retraction {e} failed: {err}") from err
+            raise ProbeFailure(f"unloading to retraction {np.resize(e, 2)} failed: {err}") from err
         return _stress(cell.measure(path, t))
 
     delta = 0.1 * cell.scene.material.yield_strain
-    J = np.column_stack([(trial(np.array([delta, 0.0])) - SL) / delta,
-                         (trial(np.array([0.0, delta])) - SL) / delta])
-    e, S, trials = np.zeros(2), SL.copy(), 2
+    J = np.column_stack([(trial(delta * np.eye(n)[i])[:n] - SL[:n]) / delta for i in range(n)])
+    e, S, S_full, trials = np.zeros(n), SL[:n].copy(), SL, n
     while True:
         if np.all(np.abs(S - target) <= tol):
             break
@@ -168,16 +220,17 @@ def unload(cell: UnitCell, settings: ProbeSettings = ProbeSettings()) -> Unloade
         step = np.linalg.solve(J, target - S)
         while True:
             e_new = np.maximum(e + step, 0.0)
-            S_new = trial(e_new)
+            S_full = trial(e_new)
+            S_new = S_full[:n]
             trials += 1
-            if np.all(S_new < 0) or trials >= settings.unload_max_trials:
+            if np.all(S_full < 0) or trials >= settings.unload_max_trials:
                 break
             step *= 0.5  # a contact opened: no slope there, come back halfway
         de, dS = e_new - e, S_new - S
         if de @ de > 0:
             J = J + np.outer(dS - J @ de, de) / (de @ de)
         e, S = e_new, S_new
-    return Unloaded(bL, SL, np.array(cell.plate_positions()), S, trials, J, time.perf_counter() - t0)
+    return Unloaded(bL, SL, np.array(cell.plate_positions()), S_full, trials, J, time.perf_counter() - t0)
 
 
 # --------------------------------------------------------------------------- 4-5. reload
@@ -272,6 +325,25 @@ def _failed_probe(psi: float, reason: str) -> ProbeResult:
 
 # --------------------------------------------------------------------------- the whole job
 
+#: Most ranks the one precompaction of a multi-group probe runs on. The cell has 7-14
+#: thousand unknowns: one case on 2 ranks ran at 62 % efficiency here (benchmarks/results/
+#: sweep_scaling.md), and MUMPS plus the gathered contact measures stop gaining after a
+#: few ranks, so more would only add communication (not measured beyond 2 ranks).
+MAX_PRECOMPACTION_RANKS = 4
+
+
+def precompaction_ranks(size: int) -> int:
+    """Ranks the shared precompaction of a job of ``size`` ranks runs on."""
+    return min(size, MAX_PRECOMPACTION_RANKS)
+
+
+def probe_order(angles) -> list[float]:
+    """The probes longest expected first, for the groups' shared list: the farther psi is
+    from the hydrostatic direction 45 deg, the longer the path to yield (on the default
+    hydrostatic precompact: 41 increments at psi = -60 and 150, 15 at 45)."""
+    return sorted(angles, key=lambda psi: -abs(psi - 45.0))
+
+
 
 @dataclass
 class SurfaceResult:
@@ -320,17 +392,22 @@ def probe_yield_surface(scene: Scene, out: str | Path, settings: ProbeSettings =
 
     Under MPI the ranks are split into groups of ``ranks_per_probe`` (a divisor of
     comm.size; default ``workshare.default_group_size``: 1 when there are at least as
-    many angles as ranks). Every group precompacts and unloads for itself: the same
-    computation on the same number of ranks, so the same state, and handing one group's
-    checkpoint to the others would save CPU time but no wall time (they would wait for
-    it). The groups then take the probes from a shared list (``workshare.Board``), each
-    as soon as it is free. Rank 0 writes the file: the precompaction, the unloading and
-    its own probes as they finish, the other groups' probes (sent by MPI) at the end.
+    many angles as ranks). With more than one group, the precompaction runs once,
+    distributed over the first ``precompaction_ranks(comm.size)`` ranks, and so does the
+    unloading; the unloaded state is handed to every group (``quarter_cell``,
+    ``model.handoff``: by original cell index, so it fits the group's own partition of the
+    same mesh), and each group builds its own cell and restores that state. On the
+    hydrostatic path the precompaction runs on the eighth cell and the probes on the
+    mirrored quarter cell (``mesh.mirrored_quarter_cell``), serially too. The groups then take the probes from a shared list
+    (``workshare.Board``, longest expected first: ``probe_order``), each as soon as it is
+    free. Rank 0 writes the file: the precompaction, the unloading and its own probes as
+    they finish, the other groups' probes (sent by MPI) at the end.
     """
     from compaction import workshare
     from compaction.probe.store import group_name
 
     t_start = time.perf_counter()
+    eighth = on_eighth_cell(scene)  # of the scene as given (probe_scene makes it the quarter's)
     scene = probe_scene(validate(scene))
     settings = validate_settings(settings)
     r = workshare.default_group_size(comm.size, len(settings.angles)) if ranks_per_probe is None else ranks_per_probe
@@ -346,36 +423,52 @@ def probe_yield_surface(scene: Scene, out: str | Path, settings: ProbeSettings =
     layout = workshare.split(comm, r)
     names = [group_name(psi) for psi in settings.angles]
     angle = dict(zip(names, settings.angles))
-    board = workshare.Board.create(comm, out, names, clean=True)
+    board = workshare.Board.create(comm, out, [group_name(psi) for psi in probe_order(settings.angles)], clean=True)
+    # the probes' cell is a new one when the precompaction ran on the eighth cell or on
+    # other ranks than a group's: the state is handed over (``quarter_cell``)
+    handed = layout.count > 1 or eighth
+    k = precompaction_ranks(comm.size) if layout.count > 1 else comm.size
     if layout.count > 1:
-        say(f"{len(names)} probes on {layout.count} groups of {r} rank{'s' * (r != 1)}; "
-            "each group precompacts and unloads for itself")
+        say(f"{len(names)} probes on {layout.count} groups of {r} rank{'s' * (r != 1)}; the precompaction "
+            f"runs once on {k} rank{'s' * (k != 1)} and is handed to each group")
+    pre_comm = comm if k == comm.size else comm.Split(0 if comm.rank < k else MPI.UNDEFINED, comm.rank)
     result = SurfaceResult(scene, settings, None, None)
-    pre = None
+    pre, cell = None, None
     try:
-        failure = None
-        try:
-            pre = precompact(scene, layout.comm)
-            result.precompact = pre
-            store.precompact(pre.rows, {"wall_time": pre.wall_time, "psi": scene.psi})
-            L = pre.loaded
-            say(f"precompacted to D = {L['D']:.4f}: Sigma = ({L['Sigma1']:.4f}, {L['Sigma2']:.4f}) "
-                f"in {pre.wall_time:.1f} s")
-            un = unload(pre.cell, settings)
-            result.unloaded = un
-            store.unload(un)
-            say(f"unloaded to Sigma = ({un.Sigma[0]:.4f}, {un.Sigma[1]:.4f}) in {un.trials} trials, "
-                f"{un.wall_time:.1f} s")
-        except ProbeFailure as err:
-            failure = str(err)
-        # every group computed the same thing; should one still differ, none goes on alone
-        verdicts = comm.allgather(failure if layout.leader else None) if comm.size > 1 else [failure]
-        failure = next((v for v in verdicts if v), None)
+        failure, un = None, None
+        if pre_comm != MPI.COMM_NULL:
+            try:
+                pre = precompact(scene, pre_comm, eighth)
+                store.precompact(pre.rows, {"wall_time": pre.wall_time, "psi": scene.psi,
+                                            "cell": "eighth" if eighth else "quarter"})
+                L = pre.loaded
+                say(f"precompacted the {'eighth' if eighth else 'quarter'} cell to D = {L['D']:.4f}: "
+                    f"Sigma = ({L['Sigma1']:.4f}, {L['Sigma2']:.4f}) in {pre.wall_time:.1f} s")
+                un = unload(pre.cell, settings)
+                store.unload(un)
+                say(f"unloaded to Sigma = ({un.Sigma[0]:.4f}, {un.Sigma[1]:.4f}) in {un.trials} trials, "
+                    f"{un.wall_time:.1f} s")
+            except ProbeFailure as err:
+                failure = str(err)
+        if pre_comm != comm:  # one precompaction, so one verdict, from rank 0
+            failure, rows, wall, un = comm.bcast(
+                (failure, pre.rows if pre else None, pre.wall_time if pre else 0.0, un) if comm.rank == 0 else None)
+            if pre is None and rows is not None:
+                pre = Precompact(None, rows, wall)
+        if failure is None:
+            if handed:
+                t0 = time.perf_counter()
+                cell = quarter_cell(pre, scene, eighth, comm, layout.comm)
+                say(f"handed the unloaded state to {layout.count} group{'s' * (layout.count != 1)}"
+                    f"{' on the mirrored quarter cell' if eighth else ''} in {time.perf_counter() - t0:.1f} s")
+            else:
+                cell = pre.cell
+        result.precompact, result.unloaded = pre, un
         if failure is not None:
             result.failure = failure
             say(f"FAILED: {failure}")
         else:
-            start = pre.cell.problem.checkpoint()
+            start = cell.problem.checkpoint()
             mine, shown = {}, set()
 
             def show_others():
@@ -391,7 +484,7 @@ def probe_yield_surface(scene: Scene, out: str | Path, settings: ProbeSettings =
                     break
                 psi = angle[name]
                 try:
-                    p = reload(pre.cell, start, un.b, psi, settings)
+                    p = reload(cell, start, un.b, psi, settings)
                 except Exception as err:  # anything else: record it, go on with the others
                     p = _failed_probe(psi, f"{type(err).__name__}: {err}")
                 if layout.leader:
@@ -412,8 +505,14 @@ def probe_yield_surface(scene: Scene, out: str | Path, settings: ProbeSettings =
                     if name not in shown:  # the board lagged (a shared filesystem's cache)
                         say(_probe_line(_probe_note(probes[name], -1, layout.count)))
     finally:
+        if cell is not None:
+            cell.destroy()  # collective, in the same order on every rank of its communicator
+        if pre is not None and pre.cell is not None and pre.cell is not cell:
+            pre.cell.destroy()
         if pre is not None:
-            pre.cell.destroy()  # collective, in the same order on every rank
+            pre.cell = None
+        if pre_comm not in (comm, MPI.COMM_NULL):
+            pre_comm.Free()
         layout.free()
     if comm.rank == 0:
         board.remove()
