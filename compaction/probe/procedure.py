@@ -13,8 +13,11 @@ Every stage drives the cell with the compaction driver's pieces (``simulation.Un
 ``simulation.advance`` along a ``strain_path.StrainPath``, ``UnitCell.measure`` for
 Eqs. 2-6), step by step (``probe_yield_surface`` does them all):
 
-1. ``precompact``: the quarter cell (never the eighth: the probes break the y = x
-   symmetry) is compacted along the scene's path to its target (Secs. 2.1, 5).
+1. ``precompact``: the cell is compacted along the scene's path to its target (Secs.
+   2.1, 5). The probes break the y = x symmetry, so they need the quarter cell; on the
+   hydrostatic path the compaction and the unloading run on the eighth cell all the same
+   (a third of the time), and ``quarter_cell`` hands that state, with its mirror image,
+   to a quarter cell made of the eighth cell's mesh and its mirror image.
 2. ``unload``: the plates are moved back until both macroscopic stresses are a small
    fraction ``unload_fraction`` (default 2 %) of their loaded values. The forces are a
    nonlinear function of the two plate positions (the flattened contacts spring back and
@@ -90,7 +93,7 @@ def _stress(row: dict) -> np.ndarray:
 
 @dataclass
 class Precompact:
-    cell: UnitCell | None  # the quarter cell, at the loaded state (None once handed over)
+    cell: UnitCell | None  # the eighth or quarter cell at the loaded state (None once handed over)
     rows: list  # the loading history, one row per increment (UnitCell.measure)
     wall_time: float
 
