@@ -373,9 +373,10 @@ def _parser() -> argparse.ArgumentParser:
                        f"below this fraction of the elastic one, in (0, 0.2] (default {ProbeSettings.tangent_fraction})")
     probe.add_argument("--unload-fraction", type=float, help="unload to this fraction of the loaded stresses, "
                        f"in (0, 0.2] (default {ProbeSettings.unload_fraction})")
-    probe.add_argument("--ranks-per-probe", metavar="R", help="MPI ranks per probe: groups of R ranks each "
-                       "precompact and unload for themselves, then share out the probes; a divisor of the "
-                       "number of ranks (default: 1 when there are at least as many probes as ranks)")
+    probe.add_argument("--ranks-per-probe", metavar="R", help="MPI ranks per probe: the precompaction and "
+                       "unloading run once (on up to 4 ranks), then groups of R ranks share out the probes; "
+                       "a divisor of the number of ranks (default: 1 when there are at least as many probes "
+                       "as ranks)")
     probe.add_argument("-o", "--out", default="out/probe", help="output directory (default out/probe)")
     export = sub.add_parser(
         "export-inp", help="write the scene's unit cell as an ABAQUS/CalculiX input deck (docs/peer_calculix.md)",

@@ -324,12 +324,13 @@ def test_fe_surface_is_close_to_the_slip_line_surface(surface):
     upper bound methods". Along the ray of each FE yield point, its distance from the
     origin over that of the slip-line surface (mechanisms A-F with F1, F2 on the Sec. 2.2
     geometry, compaction.analytical, an independent code) must lie in [0.92, 1.06].
-    Measured at mesh 0.05: 1.012-1.046, i.e. at D = 0.80 our FE points lie 1-5 % *outside*
-    the rigid-plastic estimate (0.5-3 % on the default mesh; at D = 0.85 they are 3-5 %
-    inside, docs/fe_model.md). Why a band and not "inside": the cell is elastic with
-    E = 1e4 sigma_Y, whose compliance moves Sigma by several per cent at D = 0.80, the
-    coarse mesh is 2 % stiff (loading point 0.409 against 0.401 on the default mesh), and
-    the slip-line geometry is Eq. 12's, not the FE's. What the band checks is the size
+    Measured at mesh 0.05 on the mirrored quarter cell (2026-12-18): 0.988-1.028, i.e. at
+    D = 0.80 our FE points lie from 1.2 % inside to 2.8 % *outside* the rigid-plastic
+    estimate (1.012-1.046 on the gmsh quarter mesh before, which was 2 % stiff at this
+    size: loading point 0.409 against 0.401 on the default mesh, 0.4013 now; at D = 0.85
+    they are 3-5 % inside, docs/fe_model.md). Why a band and not "inside": the cell is
+    elastic with E = 1e4 sigma_Y, whose compliance moves Sigma by several per cent at
+    D = 0.80, and the slip-line geometry is Eq. 12's, not the FE's. What the band checks is the size
     of the surface ray by ray, against a code that shares nothing with the FE one; its
     shape at the loading point is test_vertex_at_the_loading_point_...'s."""
     from compaction.analytical import yield_surfaces as ys
