@@ -401,9 +401,9 @@ def probe_yield_surface(scene: Scene, out: str | Path, settings: ProbeSettings =
     ``model.handoff``: by original cell index, so it fits the group's own partition of the
     same mesh), and each group builds its own cell and restores that state. On the
     hydrostatic path the precompaction runs on the eighth cell and the probes on the
-    mirrored quarter cell (``mesh.mirrored_quarter_cell``), serially too. The groups then take the probes from a shared list
-    (``workshare.Board``, longest expected first: ``probe_order``), each as soon as it is
-    free. Rank 0 writes the file: the precompaction, the unloading and its own probes as
+    mirrored quarter cell (``mesh.mirrored_quarter_cell``), serially too. The groups then
+    take the probes from a shared list (``workshare.Board``, longest expected first:
+    ``probe_order``), each as soon as it is free. Rank 0 writes the file: the precompaction, the unloading and its own probes as
     they finish, the other groups' probes (sent by MPI) at the end.
     """
     from compaction import workshare
