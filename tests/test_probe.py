@@ -285,7 +285,7 @@ def test_probes_shared_over_groups_give_the_serial_surface_in_one_file(tmp_path_
         assert a.increments == b.increments, a.psi
         assert abs(a.yield_point.Sigma1 - b.yield_point.Sigma1) <= 1e-6 * SL, a.psi
         assert abs(a.yield_point.Sigma2 - b.yield_point.Sigma2) <= 1e-6 * SL, a.psi
-    if comm.rank == 0:
+    def check_file():  # rank 0's file
         data = read_yield_surface(par.path)
         assert par.path.name == "yield_surface.h5" and data["attrs"]["complete"]
         assert data["attrs"]["ranks_per_probe"] == 1 and data["attrs"]["mpi_ranks"] == comm.size
@@ -296,7 +296,17 @@ def test_probes_shared_over_groups_give_the_serial_surface_in_one_file(tmp_path_
             assert np.nanmax(np.abs(data["yield_points"][k] - ser.points()[k])) <= 1e-6 * SL
         left = sorted(x.name for x in par.path.parent.iterdir())
         assert left == ["scene.toml", "yield_points.csv", "yield_surface.h5"], left
-    comm.barrier()
+
+    # rank 0 checks, every rank hears the verdict: a failed assert must not leave the
+    # other ranks waiting in a barrier
+    verdict = None
+    if comm.rank == 0:
+        try:
+            check_file()
+        except AssertionError as err:
+            verdict = f"rank 0: {err}"
+    verdict = comm.bcast(verdict, root=0)
+    assert verdict is None, verdict
 
 
 @pytest.mark.mpi
