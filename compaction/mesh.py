@@ -109,6 +109,7 @@ def _mirror_model(gmsh) -> None:
 
     def mirror(enodes):
         return image[np.asarray(enodes, dtype=np.int64)]
+
     e_top = max(int(e.max()) for _, e, _ in cells + y0 + arc)  # the images' element tags follow
 
     def add(dim, entity, blocks, mirrored):

@@ -118,3 +118,15 @@ ELASTIC_AREA_RATIO_BOUNDS = (0.82, 1.01)
 #: one run that test_validation_hydrostatic, _mesh and _paths share (``compacted(**...)``);
 #: up to D = 0.95 its history is that of the default scene's own run (same increments).
 DEFAULT_TO_098 = {"path": {"target_density": 0.98}}
+
+
+def residual(cell, x=None):
+    """The residual of ``cell`` as SNES sees it (a new PETSc vector), at the iterate ``x``
+    (SNES's layout of du; du = 0 when None: the start of an increment)."""
+    s = cell.solver
+    if x is None:
+        x = s.x.duplicate()
+        x.set(0.0)
+    b = s.b.duplicate()
+    s._residual(None, x, b)
+    return b

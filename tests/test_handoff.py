@@ -11,13 +11,14 @@ import numpy as np
 import pytest
 import ufl
 
-from compaction.compat import MPI, PETSc, dolfinx, geometry_dofmap
+from compaction.compat import MPI, dolfinx, geometry_dofmap
 from compaction.mesh import SURFACE, SYMMETRY_X, SYMMETRY_Y, mirrored_quarter_cell, unit_cell
 from compaction.model import handoff
 from compaction.probe.procedure import precompact, quarter_cell
 from compaction.probe.settings import probe_scene
 from compaction.scene import Scene, with_changes
 from compaction.strain_path import StrainPath
+from fe_helpers import residual
 
 SIZE, RATIO = 0.1, 0.5
 
@@ -65,22 +66,6 @@ def _scene(N=0.0):
     return probe_scene(_given_scene(N))  # as probe_yield_surface passes it on
 
 
-def _residual_norm(problem) -> float:
-    from compaction.compat import create_vector
-
-    b = create_vector(problem.V)
-    problem.du.x.array[:] = 0.0
-    problem.before_residual()
-    with b.localForm() as local:
-        local.set(0.0)
-    dolfinx.fem.petsc.assemble_vector(b, problem.F_form)
-    b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-    dolfinx.fem.petsc.set_bc(b, problem.bcs, problem.du.x.petsc_vec, -1.0)
-    norm = b.norm()
-    b.destroy()
-    return norm
-
-
 @pytest.mark.mpi
 @pytest.mark.parametrize("N", [0.0, 0.3])
 def test_eighth_cell_state_handed_to_the_mirrored_quarter_is_the_same_state(N):
@@ -101,7 +86,7 @@ def test_eighth_cell_state_handed_to_the_mirrored_quarter_is_the_same_state(N):
         for key in ("Sigma1", "Sigma2", "D", "F1", "F2"):
             assert row[key] == pytest.approx(loaded[key], rel=1e-9, abs=1e-12), key
         assert row["Sigma1"] == pytest.approx(row["Sigma2"], rel=1e-12)
-        assert _residual_norm(cell.problem) < 1e-7  # 10 x the Newton tolerance
+        assert residual(cell).norm() < 1e-7  # 10 x the Newton tolerance
         # the total displacement is the mesh motion: x = X + u at every node (u mirrored too)
         fresh = mirrored_quarter_cell(1.0, SIZE, RATIO, 2, MPI.COMM_SELF).mesh
         P = cell.problem
@@ -132,7 +117,7 @@ def test_a_reflection_that_does_not_swap_the_stress_leaves_the_quarter_out_of_eq
     pre = precompact(scene, MPI.COMM_SELF, eighth=True)
     cell = quarter_cell(pre, scene, True, MPI.COMM_SELF, MPI.COMM_SELF)
     try:
-        assert _residual_norm(cell.problem) > 1e-3
+        assert residual(cell).norm() > 1e-3
     finally:
         cell.destroy()
 

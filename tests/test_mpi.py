@@ -47,6 +47,8 @@ def test_parallel_nitsche_increment_equals_serial():
     is decided by round-off, so two runs can take different steps (measured: 45 against
     46 increments to D = 0.79 at the 1e-8 Newton stop); the stepping differs there, not
     the model."""
+    from fe_helpers import residual
+
     from compaction.model import handoff
     from compaction.simulation import UnitCell, advance, step_control
     from compaction.strain_path import compaction_path
@@ -61,10 +63,7 @@ def test_parallel_nitsche_increment_equals_serial():
     parallel = UnitCell(scene, comm)
     parallel.problem.restore(handoff.localise(parallel.problem, state))
     try:
-        norms = []
-        for cell in (serial, parallel):
-            cell.solver._residual(None, _zero(cell), cell.solver.b)
-            norms.append(cell.solver.b.norm())
+        norms = [residual(cell).norm() for cell in (serial, parallel)]
         # the converged residual (~1e-8 sigma_Y R0) to assembly round-off (a rank that
         # skips half its contact cells' facet stress gives 1.5e-6)
         assert abs(norms[1] - norms[0]) <= 1e-11, norms
@@ -87,9 +86,3 @@ def test_parallel_nitsche_increment_equals_serial():
         parallel.destroy()
         serial.destroy()
 
-
-def _zero(cell):
-    """SNES's iterate at the start of an increment: du = 0."""
-    x = cell.solver.x
-    x.set(0.0)
-    return x

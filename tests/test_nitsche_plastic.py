@@ -19,7 +19,7 @@ from compaction.model import contact
 from compaction.scene import Scene, with_changes
 from compaction.simulation import UnitCell, advance, run, step_control
 from compaction.strain_path import compaction_path
-from fe_helpers import kink_cells, perturbation_off
+from fe_helpers import kink_cells, perturbation_off, residual
 
 PRANDTL = (2 + math.pi) / math.sqrt(3)
 COARSE = {"size": 0.05, "contact_ratio": 0.25}
@@ -37,12 +37,6 @@ def _compacted(scene):
     path, t_end = compaction_path(scene)
     advance(cell, path, t_end, step_control(scene))
     return cell, path, t_end
-
-
-def _residual(cell, x):
-    b = cell.solver.b.duplicate()
-    cell.solver._residual(None, x, b)
-    return b
 
 
 # --------------------------------------------------------------------------- (a) restart
@@ -66,11 +60,11 @@ def test_increment_restarts_from_the_converged_residual(variant, path):
     cell.move_plates(path_, t_end + 5e-5)
     assert s.solve().converged
     x = s.x.copy()
-    b_conv = _residual(cell, x)
+    b_conv = residual(cell, x)
     cell.problem.commit()
     z = x.duplicate()
     z.set(0.0)
-    b_start = _residual(cell, z)
+    b_start = residual(cell, z)
     b_start.axpy(-1.0, b_conv)
     assert b_start.norm() < 3e-9, (b_start.norm(), b_conv.norm())
 
@@ -118,7 +112,7 @@ def nitsche_taylor_remainders(cell, scale=1e-9, levels=12):
     gamma g by < 5 scale gamma0 E / h_min (0.4 sigma_Y)."""
     p, s = cell.problem, cell.solver
     x = p.du.x.petsc_vec.copy()
-    b0 = _residual(cell, x)
+    b0 = residual(cell, x)
     s._jacobian(None, x, s.A, s.A)
     h_min = float(p.cell_size.x.array.min())
     E = p.material.E
@@ -134,7 +128,7 @@ def nitsche_taylor_remainders(cell, scale=1e-9, levels=12):
     def remainder(eps):
         xe = x.copy()
         xe.axpy(eps, d)
-        return np.linalg.norm(_residual(cell, xe).array - b0.array - eps * Jd.array)
+        return np.linalg.norm(residual(cell, xe).array - b0.array - eps * Jd.array)
 
     return np.array([remainder(2.0**-k) for k in range(levels)])
 

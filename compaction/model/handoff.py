@@ -12,8 +12,9 @@ order as the mesher gave it and not on the partition.
 So every array of the checkpoint (the node coordinates and every function: displacement,
 increment, stress, plastic strain, flow stress, the frozen return-map fields, the
 Dirichlet data) is stored cell by cell, ``values[original cell, dof of the cell]``.
-Shared dofs (a continuous field's nodes) are stored once per cell that has them, with the
-same value, so writing them back in any cell order gives the same array. The state of a
+Shared dofs (a continuous field's nodes) are stored once per cell that has them; written
+back, the cell of lowest original index wins (``localise``), so the array does not depend
+on the partition's cell order. The state of a
 quarter cell on the default mesh is a few MB, so it is gathered on one rank and broadcast:
 no file, nothing to clean up.
 """
@@ -115,9 +116,9 @@ def localise(problem, state: CellwiseState) -> Checkpoint:
 
 def mirrored_across_diagonal(state: CellwiseState, target) -> CellwiseState:
     """The quarter-cell state of an eighth-cell ``state``, for the problem ``target`` on
-    ``mesh.mirrored_quarter_cell`` (the same elements as the eighth cell's problem): its cells 0..m-1 are the
-    eighth's, cell m + i the mirror image of cell i in y = x with the same local node
-    order, so cell m + i carries cell i's values reflected, R = [[0, 1], [1, 0]]:
+    ``mesh.mirrored_quarter_cell`` (the same elements as the eighth cell's problem). Its
+    cells 0..m-1 are the eighth's, cell m + i the mirror image of cell i in y = x with the
+    same local node order, so cell m + i carries cell i's values reflected, R = [[0, 1], [1, 0]]:
     vectors (u, du) swap their components, the stress (xx, yy, zz, xy) swaps xx and yy,
     scalars (plastic strain, flow stress, the frozen return) are copied. The plates move
     together on the hydrostatic path: (b,) -> (b, b). The Dirichlet data of a committed

@@ -16,7 +16,7 @@ Eqs. 2-6), step by step (``probe_yield_surface`` does them all):
 1. ``precompact``: the cell is compacted along the scene's path to its target (Secs.
    2.1, 5). The probes break the y = x symmetry, so they need the quarter cell; on the
    hydrostatic path the compaction and the unloading run on the eighth cell all the same
-   (a third of the time), and ``quarter_cell`` hands that state, with its mirror image,
+   (half the unknowns), and ``quarter_cell`` hands that state, with its mirror image,
    to a quarter cell made of the eighth cell's mesh and its mirror image.
 2. ``unload``: the plates are moved back until both macroscopic stresses are a small
    fraction ``unload_fraction`` (default 2 %) of their loaded values. The forces are a
@@ -111,9 +111,8 @@ def on_eighth_cell(scene: Scene) -> bool:
 
 def precompact(scene: Scene, comm=MPI.COMM_WORLD, eighth: bool | None = None) -> Precompact:
     """Compact the unit cell along the scene's path to its target (Secs. 2.1, 5): the
-    eighth cell if ``eighth`` (default ``on_eighth_cell``: half the unknowns and a third of
-    the quarter cell's time, as the hydrostatic state is symmetric about y = x), else the
-    quarter cell."""
+    eighth cell if ``eighth`` (default ``on_eighth_cell``: half the unknowns, as the
+    hydrostatic state is symmetric about y = x), else the quarter cell."""
     t0 = time.perf_counter()
     eighth = on_eighth_cell(scene) if eighth is None else eighth
     scene = with_changes(scene, mesh={"cell": "eighth"}) if eighth else probe_scene(scene)
@@ -329,7 +328,7 @@ def _failed_probe(psi: float, reason: str) -> ProbeResult:
 # --------------------------------------------------------------------------- the whole job
 
 #: Most ranks the one precompaction of a multi-group probe runs on. The cell has 7-14
-#: thousand unknowns: one case on 2 ranks ran at 62 % efficiency here (benchmarks/results/
+#: thousand unknowns: one case on 2 ranks ran at 63 % efficiency here (benchmarks/results/
 #: sweep_scaling.md), and MUMPS plus the gathered contact measures stop gaining after a
 #: few ranks, so more would only add communication (not measured beyond 2 ranks).
 MAX_PRECOMPACTION_RANKS = 4
@@ -345,7 +344,6 @@ def probe_order(angles) -> list[float]:
     from the hydrostatic direction 45 deg, the longer the path to yield (on the default
     hydrostatic precompact: 41 increments at psi = -60 and 150, 15 at 45)."""
     return sorted(angles, key=lambda psi: -abs(psi - 45.0))
-
 
 
 @dataclass
@@ -403,8 +401,9 @@ def probe_yield_surface(scene: Scene, out: str | Path, settings: ProbeSettings =
     hydrostatic path the precompaction runs on the eighth cell and the probes on the
     mirrored quarter cell (``mesh.mirrored_quarter_cell``), serially too. The groups then
     take the probes from a shared list (``workshare.Board``, longest expected first:
-    ``probe_order``), each as soon as it is free. Rank 0 writes the file: the precompaction, the unloading and its own probes as
-    they finish, the other groups' probes (sent by MPI) at the end.
+    ``probe_order``), each as soon as it is free. Rank 0 writes the file: the
+    precompaction, the unloading and its own probes as they finish, the other groups'
+    probes (sent by MPI) at the end.
     """
     from compaction import workshare
     from compaction.probe.store import group_name
