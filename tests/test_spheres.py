@@ -166,31 +166,74 @@ def test_plate_forces_equal_the_bulk_stress_and_define_the_3d_measures():
 
 
 def test_isolated_contact_pressure_is_fully_plastic(wedge):
-    """While the contacts are isolated (a / R0 = 0.05-0.15) the mean contact pressure
-    p = F / A of the sphere flattened by a rigid flat is that of a fully plastic contact,
-    2.6-3.0 sigma_Y (3.1 on this mesh) for the window mean.
+    """While the contacts are isolated (a / R0 = 0.05-0.15) the mean contact pressure of the
+    sphere flattened by a rigid flat is that of a fully plastic contact, 2.6-3.0 sigma_Y, in
+    both estimates of the history: p1 = F1 / A1 (facet quadrature area) and p1_nodes (the
+    radius read off the surface nodes).
 
     The band: a flat circular punch on a rigid-perfectly-plastic half-space presses at
     p = 2.84 sigma_Y (Ishlinsky 1944, quoted by Johnson, Contact Mechanics, 1985, Sec. 6.2;
     the axisymmetric counterpart of the plane-strain Prandtl value 2.97), and indentation
     is fully plastic at p ~ 3 sigma_Y, Tabor's hardness (Johnson 1985, Sec. 6.4), once
     E a / (sigma_Y R) exceeds ~40 (here 50-150). The free surface beside the contact lets
-    the plastic zone spread, lowering p below 2.84; mesh resolution raises it at small
-    contacts (the paper's 2D "above 2.97", Sec. 3.2). Measured on this coarse mesh (contact
-    elements 0.0225 R0): window mean 3.007, points 2.79-3.16, so the band's upper end is
-    taken as 3.1 here (the converged value is not tested in the fast set). p saws as the
-    contact advances facet by facet, so each point is only held to 2.4-3.4.
-
-    Not covered: at yield strain 1e-4 the same meshes give 3.3-3.8 (window mean 3.3 at
-    mesh.size 0.1); whether that is the P2 tetrahedra's constraint in the fully plastic
-    flow or resolution has not been settled (see README)."""
+    the plastic zone spread, lowering p below 2.84; coarse contact elements raise it (the
+    paper's 2D "above 2.97", Sec. 3.2; test_contact_pressure_converges_at_the_papers_yield_strain).
+    Measured on this mesh (contact elements 0.0225 R0, benchmarks/results/sphere_contact_pressure.md):
+    window means 2.99 (p1) and 2.97 (p1_nodes). p saws as the contact advances node by node,
+    so each point is only held to 2.4-3.4."""
     h = wedge[1]
-    a = h["a1"]
-    window = (a >= 0.05) & (a <= 0.15)
+    window = (h["a1"] >= 0.05) & (h["a1"] <= 0.15)
     assert window.sum() >= 5
-    p = h["p1"][window]
-    assert 2.6 <= p.mean() <= 3.1, p.mean()
-    assert np.all((p > 2.4) & (p < 3.4)), p
+    for key in ("p1", "p1_nodes"):
+        p = h[key][window]
+        assert 2.6 <= p.mean() <= 3.0, (key, p.mean())
+        assert np.all((p > 2.4) & (p < 3.4)), (key, p)
+
+
+def test_contact_radius_recovers_a_disc_from_scattered_nodes():
+    """``contact_radius`` on nodes scattered in radius and azimuth around a contact disc of
+    radius a, the free surface leaving the plate as gap = c (r - a)^2: the sqrt-gap line of
+    the two nearest open nodes meets zero at a exactly; without the touching nodes (none at
+    the axis) it is 0; with a gap tolerance above every gap, the outermost node."""
+    from compaction.observers.measures3d import contact_radius
+
+    rng = np.random.default_rng(3)
+    a, c = 0.1734, 2.5
+    r = np.concatenate([[0.0], rng.uniform(0.0, 0.4, 300)])
+    r = r[(r <= a) | (r > a + 1e-3)]  # open nodes within the tolerance would count as touching
+    gap = np.where(r <= a, rng.uniform(-1e-7, 1e-7, r.size), c * (r - a) ** 2)
+    assert contact_radius(r, gap, 1e-6) == pytest.approx(a, rel=1e-9)
+    assert contact_radius(r, gap + 1.0, 1e-6) == 0.0
+    assert contact_radius(r, gap, 1.0) == pytest.approx(r.max())
+
+
+@pytest.mark.slow
+def test_contact_pressure_converges_at_the_papers_yield_strain(tmp_path):
+    """At the paper's yield strain 1e-4 the penalty (gamma ~ E / h) is 10x stiffer than in the
+    fast set, and on coarse tetrahedra the contact edge is under-resolved: the window-mean
+    pressure was 3.3-3.8 sigma_Y there (issue 11's "unexplained" value). It is resolution:
+    on contact elements 0.0225 / 0.015 / 0.0105 R0 both estimates fall with every refinement
+    (measured p1 3.81 / 3.45 / 3.16, p1_nodes 3.21 / 3.00 / 2.94,
+    benchmarks/results/sphere_contact_pressure.md), towards Ishlinsky's 2.84, and on the
+    finest the node estimate lies in the fully plastic band 2.6-3.0 (the facet-quadrature
+    area, counting only points under positive pressure, lags by one refinement)."""
+    from compaction.observers.history import read_history
+    from compaction.simulation import run
+
+    means = []
+    for size in (0.15, 0.1, 0.07):
+        out = tmp_path / f"size{size}"
+        summary = run(edit(Scene(), {**WEDGE, "material.yield_strain": 1e-4, "mesh.size": size,
+                                     "path.target_density": 0.55}), out)
+        assert summary.complete, summary.failure
+        h = read_history(out / "history.h5")
+        window = (h["a1"] >= 0.05) & (h["a1"] <= 0.15)
+        assert window.sum() >= 5
+        means.append((h["p1"][window].mean(), h["p1_nodes"][window].mean()))
+    p, p_nodes = np.array(means).T
+    assert np.all(np.diff(p) < 0) and np.all(np.diff(p_nodes) < 0), means
+    assert 2.6 <= p_nodes[-1] <= 3.0, means
+    assert p[-1] > p_nodes[-1], means
 
 
 def test_fields_are_written_on_tetrahedra(octant):

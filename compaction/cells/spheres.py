@@ -123,7 +123,8 @@ class SphereCell:
         self.problem.set_plate_positions([b[0]] if self.wedge else list(b))
 
     def measure(self, path: StrainPath3, t: float) -> dict:
-        row = sphere_measures(path, t, self.problem, self.surface, self.wedge)
+        row = sphere_measures(path, t, self.problem, self.surface, self.wedge,
+                              self.scene.contact.gap_tolerance * self.R0)
         row["min_jacobian"], row["max_stretch"] = self.quality.measure()
         row["linear_iterations"] = self.solver.snes.getLinearSolveIterations()
         return row

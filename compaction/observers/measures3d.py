@@ -8,6 +8,17 @@ Conventions (the octant's, on both cells):
   disc of plate 1 only, and its A_1 is doubled; on the hydrostatic path A_2 = A_3 = A_1);
 - ``a_i = sqrt(4 A_i / pi)``: the radius of the whole contact disc of that area, the 3D
   counterpart of the contact half-width a_i of the fibres;
+- ``a_i_nodes``: the contact radius read off the deformed surface nodes, as the 2D
+  ``a1_nodes`` (``contact_radius``), and ``p_i_nodes = F_i / (pi a_i_nodes^2 / 4)``. On
+  coarse tetrahedra it is the better estimate of the contact pressure. The facet-quadrature
+  area A_i counts only the points under positive pressure; on coarse contact elements it
+  falls short of the touching surface, the more so the stiffer the penalty: on the wedge's
+  0.0225 R0 contact elements, yield strain 1e-3, gamma0 10 instead of 1 moves Sigma_m at D = 0.56 by 1.7 %
+  but p_i from 2.99 to 3.58 sigma_Y (benchmarks/results/sphere_contact_pressure.md). At the paper's yield strain
+  1e-4 (gamma ~ E / h ten times stiffer) and a / R0 = 0.05-0.15: p_i 3.81 / 3.45 / 3.16 and
+  p_i_nodes 3.21 / 3.00 / 2.94 sigma_Y on contact elements 0.0225 / 0.015 / 0.0105 R0, both
+  falling towards Ishlinsky's 2.84, the node estimate faster
+  (benchmarks/results/sphere_contact_pressure.md);
 - ``F_i``: the force on plate i within the octant (a quarter of the contact's force; the
   wedge's doubled), and ``p_i = F_i / A_i`` the mean contact pressure;
 - ``Sigma_i = -F_i / (b_j b_k)``: the macroscopic stress, the force 4 F_i on the cell face
@@ -48,12 +59,18 @@ COLUMNS_3D = (
     ("a1", "equivalent contact radius sqrt(4 A1 / pi)"),
     ("a2", "equivalent contact radius sqrt(4 A2 / pi)"),
     ("a3", "equivalent contact radius sqrt(4 A3 / pi)"),
+    ("a1_nodes", "contact radius on plate 1 read off the surface nodes (contact_radius)"),
+    ("a2_nodes", "contact radius on plate 2 read off the surface nodes"),
+    ("a3_nodes", "contact radius on plate 3 read off the surface nodes"),
     ("F1", "force on plate 1 within the octant (integral of the contact pressure)"),
     ("F2", "force on plate 2 within the octant"),
     ("F3", "force on plate 3 within the octant"),
     ("p1", "mean contact pressure F1 / A1"),
     ("p2", "mean contact pressure F2 / A2"),
     ("p3", "mean contact pressure F3 / A3"),
+    ("p1_nodes", "mean contact pressure F1 / (pi a1_nodes^2 / 4)"),
+    ("p2_nodes", "mean contact pressure F2 / (pi a2_nodes^2 / 4)"),
+    ("p3_nodes", "mean contact pressure F3 / (pi a3_nodes^2 / 4)"),
     ("Sigma1", "macroscopic stress -F1 / (b2 b3)"),
     ("Sigma2", "macroscopic stress -F2 / (b3 b1)"),
     ("Sigma3", "macroscopic stress -F3 / (b1 b2)"),
@@ -81,9 +98,37 @@ class SurfaceNodes3(SurfaceNodes):
         return self._order.gather(self.mesh.geometry.x[self.nodes, :3])
 
 
-def sphere_measures(path, t: float, problem, surface: SurfaceNodes3, wedge: bool) -> dict:
+def contact_radius(r: np.ndarray, gap: np.ndarray, tolerance: float) -> float:
+    """Radius of the contact disc centred on r = 0, from surface nodes at distance ``r`` from
+    the plate's axis with gaps ``gap``: the 3D counterpart of ``measures.contact_half_width``.
+
+    The nodes with gap <= ``tolerance`` touch. The edge lies beyond the outermost touching
+    node r_c; the free surface leaves the plate tangentially, its gap growing as the square of
+    the distance from the edge, so the edge is where the line through sqrt(gap) of the two
+    nearest open nodes beyond r_c reaches zero, clipped to [r_c, first open node]. Nodes of
+    every azimuth are pooled (the contact is nearly circular), hence r_c and not the first
+    open node in r. Returns 0 if no node within ``tolerance`` of the axis's node touches."""
+    r, gap = np.asarray(r), np.asarray(gap)
+    touching = gap <= tolerance
+    if not touching.any() or not touching[np.argmin(r)]:
+        return 0.0
+    rc = float(r[touching].max())
+    beyond = np.flatnonzero(~touching & (r > rc))
+    if len(beyond) < 2:
+        return rc
+    beyond = beyond[np.argsort(r[beyond])][:2]
+    (t1, t2), (s1, s2) = r[beyond], np.sqrt(np.maximum(gap[beyond], 0.0))
+    if s2 <= s1 or t2 <= t1:
+        return rc
+    edge = t1 - (t2 - t1) * s1 / (s2 - s1)
+    return float(np.clip(edge, rc, t1))
+
+
+def sphere_measures(path, t: float, problem, surface: SurfaceNodes3, wedge: bool,
+                    gap_tolerance: float = 1e-5) -> dict:
     """The measures of the module docstring on the converged, moved mesh at ``t`` on
-    ``path`` (a ``cells.paths.StrainPath3``)."""
+    ``path`` (a ``cells.paths.StrainPath3``); ``gap_tolerance`` (length) decides which nodes
+    touch for ``a*_nodes``."""
     E = path.strains(t)
     b = path.plate_positions(t)
     forces = problem.plate_forces()
@@ -99,7 +144,16 @@ def sphere_measures(path, t: float, problem, surface: SurfaceNodes3, wedge: bool
     row = dict(lam=t, E1=E[0], E2=E[1], E3=E[2], b1=b[0], b2=b[1], b3=b[2], D=path.density(t),
                D_volume=volume / cell_volume, max_penetration=penetration)
     faces = (b[1] * b[2], b[2] * b[0], b[0] * b[1])
+    radii = []
+    for i in plates:
+        others = [j for j in range(3) if j != i]
+        radii.append(contact_radius(np.hypot(x[:, others[0]], x[:, others[1]]), b[i] - x[:, i], gap_tolerance))
+    if wedge:
+        radii = radii * 3
     for i in range(3):
+        row[f"a{i + 1}_nodes"] = radii[i]
+        A_nodes = math.pi * radii[i] ** 2 / 4.0  # the octant's quarter disc
+        row[f"p{i + 1}_nodes"] = forces[i] / A_nodes if A_nodes > 0 else 0.0
         A, F = areas[i], forces[i]
         row[f"A{i + 1}"] = A
         row[f"a{i + 1}"] = math.sqrt(4.0 * A / math.pi)
