@@ -150,16 +150,39 @@ def _store(result: dict) -> None:
     _write_atomic(JSON, json.dumps(rows, indent=1) + "\n")
 
 
-def _fit(rows):
-    """(exponent, prefactor) of t = c dofs^k by least squares in log-log."""
+#: the fits use the largest meshes measured: the exponents change with size (LU's grows as
+#: the fill of the 3D factor takes over, GAMG's falls as its set-up stops dominating), and
+#: what is extrapolated is the large end
+FIT_MESHES = 3
+
+
+def _fit(rows, key="time_per_iteration_s"):
+    """(exponent, prefactor) of y = c dofs^k by least squares in log-log over the largest
+    ``FIT_MESHES`` of ``rows``."""
     import numpy as np
 
+    rows = sorted(rows, key=lambda r: r["dofs"])[-FIT_MESHES:]
     if len(rows) < 2:
         return None
     x = np.log([r["dofs"] for r in rows])
-    y = np.log([r["time_per_iteration_s"] for r in rows])
+    y = np.log([r[key] for r in rows])
     k, logc = np.polyfit(x, y, 1)
     return float(k), float(np.exp(logc))
+
+
+#: what the extrapolation is made for: (dofs of the octant, what that mesh is). Counted with
+#: cells.spheres.sphere_cell_mesh (P2 octant) on this machine.
+EXTRAPOLATE = (
+    (54_216, "the octant at the finest wedge-ladder rung's resolution (mesh.size 0.07, contact_ratio 0.15; "
+             "benchmarks/results/sphere_ladder.md: within 1 % of the rung before at D = 0.60-0.80)"),
+    (713_571, "the octant meshed as the 2D default cell (mesh.size 0.025, contact_ratio 0.5)"),
+)
+#: a compaction to D = 0.80 on the octant, benchmarks/results/octant_vs_wedge.md (mesh.size 0.1):
+#: increments and Newton iterations per increment (the count hardly changes with the mesh:
+#: 284-285 increments to D = 0.85 on every rung of the wedge ladder)
+RUN_INCREMENTS, RUN_NEWTON_PER_INCREMENT = 253, 3.7
+#: ranks of the extrapolation
+RANKS_FAR = 64
 
 
 def report(converged_dofs: int | None = None, converged_note: str = "") -> str:
@@ -187,8 +210,9 @@ def report(converged_dofs: int | None = None, converged_note: str = "") -> str:
             f = _fit(sel)
             if f:
                 fits[(solver, ranks)] = f
-                lines.append(f"- {solver}, {ranks} rank(s): k = {f[0]:.2f} over {sel[0]['dofs']}-{sel[-1]['dofs']} dofs "
-                             f"({len(sel)} meshes)")
+                used = sel[-FIT_MESHES:]
+                lines.append(f"- {solver}, {ranks} rank(s): k = {f[0]:.2f} over {used[0]['dofs']}-{used[-1]['dofs']} dofs "
+                             f"(the largest {len(used)} of {len(sel)} meshes)")
     for ranks in (1, 2):
         if ("lu", ranks) in fits and ("gmres-gamg", ranks) in fits:
             (k1, c1), (k2, c2) = fits[("lu", ranks)], fits[("gmres-gamg", ranks)]
@@ -226,13 +250,40 @@ def report(converged_dofs: int | None = None, converged_note: str = "") -> str:
                 seen.add(name)
     if seen:
         lines += ["", "Other processes seen during the cases:", ""] + [f"- `{s}`" for s in sorted(seen)[:15]]
-    if converged_dofs and ("gmres-gamg", 1) in fits:
-        k, c = fits[("gmres-gamg", 1)]
-        t1 = c * converged_dofs**k
-        e2 = np.mean([e for s, _, e in effs if s == "gmres-gamg"]) if any(s == "gmres-gamg" for s, _, e in effs) else 1.0
-        lines += ["", "## Extrapolation to the converged mesh on 64 ranks", "", converged_note, "",
-                  f"- GAMG, 1 rank, {converged_dofs:,} dofs: {t1:.3g} s per Newton iteration (fit above);",
-                  f"- 64 ranks at the measured 2-rank efficiency {e2:.2f}: {t1 / (64 * e2):.3g} s per iteration."]
+    lu1 = [r for r in rows if r["solver"] == "lu" and r["ranks"] == 1]
+    mem = _fit(lu1, "peak_rss_gb_sum")
+    extrapolate = list(EXTRAPOLATE) + ([(converged_dofs, converged_note or "given on the command line")]
+                                       if converged_dofs else [])
+    if ("gmres-gamg", 1) in fits and ("lu", 1) in fits:
+        e_gamg = [e for s_, _, e in effs if s_ == "gmres-gamg"]
+        e_lo, e_hi = (min(e_gamg), min(1.0, max(e_gamg))) if e_gamg else (1.0, 1.0)
+        (k_lu, c_lu), (k_g, c_g) = fits[("lu", 1)], fits[("gmres-gamg", 1)]
+        krylov = [r["krylov_per_newton"] for r in sorted((r for r in rows if r["solver"] == "gmres-gamg"
+                                                          and r["ranks"] == 1), key=lambda r: r["dofs"])]
+        lines += ["", f"## Extrapolation to the converged mesh, and to {RANKS_FAR} ranks", "",
+                  f"From the fits above (largest {FIT_MESHES} meshes, 1 rank) and the LU memory fit "
+                  + (f"(peak RSS, sum over ranks, k = {mem[0]:.2f})" if mem else "(none)") + ". What it assumes: "
+                  "(1) the power laws hold beyond the largest measured mesh (LU's exponent grew with size here, "
+                  "so its time is if anything underestimated; GAMG's Krylov count grew from "
+                  f"{krylov[0]:.0f} to {krylov[-1]:.0f} per Newton iteration over the measured meshes and is "
+                  "assumed to keep growing as it did); "
+                  f"(2) on {RANKS_FAR} ranks GAMG keeps a parallel efficiency between the lowest and the highest "
+                  f"measured here on 2 ranks ({e_lo:.2f}-{e_hi:.2f}, capped at 1: the two cores share one memory "
+                  "bus, and the runs did not all see the same load, see the load column), which ignores that "
+                  "GAMG's coarse levels do not shrink with the ranks; LU is not extrapolated in ranks, because "
+                  "a sparse direct factorisation does not distribute to 64 ranks the way a V-cycle does "
+                  "(MUMPS's 2-rank efficiency here: " + ", ".join(f"{e:.2f}" for s_, _, e in effs if s_ == "lu") + "); "
+                  f"(3) a compaction to D = 0.80 takes {RUN_INCREMENTS} increments x {RUN_NEWTON_PER_INCREMENT} "
+                  "Newton iterations, as the octant did on mesh.size 0.1 (the count hardly changes with the mesh).", ""]
+        for dofs, what in extrapolate:
+            t_lu, t_g = c_lu * dofs**k_lu, c_g * dofs**k_g
+            fast, slow = t_g / (RANKS_FAR * e_hi), t_g / (RANKS_FAR * e_lo)
+            n_it = RUN_INCREMENTS * RUN_NEWTON_PER_INCREMENT
+            gb = f"{mem[1] * dofs ** mem[0]:.2g} GB" if mem else "?"
+            lines.append(f"- {dofs:,} dofs, {what}: LU {t_lu:.3g} s per Newton iteration on 1 rank ({gb}), "
+                         f"{t_lu * n_it / 3600:.2g} h per compaction; GAMG {t_g:.3g} s on 1 rank, "
+                         f"{fast:.2g}-{slow:.2g} s on {RANKS_FAR} ranks, {fast * n_it / 60:.3g}-{slow * n_it / 60:.3g} "
+                         "min per compaction.")
     text = "\n".join(lines) + "\n"
     _write_atomic(REPORT, text)
     return text

@@ -1,10 +1,11 @@
 """The linear solver inside each Newton iteration: MUMPS LU, or GMRES preconditioned by
 PETSc's smoothed-aggregation multigrid (GAMG) with the rigid-body near-nullspace.
 
-Why two. LU is exact, needs no tuning and is what the 2D cells use; in 3D its fill and
-time grow fast with the number of dofs (measured ~dofs^1.45 per factorisation on the
-octant, and about 20 GB for the 0.5-1 M dofs of a mesh as fine at the contacts as the 2D
-default), while one multigrid V-cycle costs O(dofs). The Jacobian is not symmetric (the
+Why two. LU is exact, needs no tuning and is what the 2D cells use; in 3D its time and
+fill grow fast with the number of dofs (on the octant, per Newton iteration on one rank:
+~dofs^1.8 and ~dofs^1.2 in memory over 38k-155k dofs, 3.1 GB at 155k), while a multigrid
+V-cycle costs O(dofs) (GMRES-GAMG here ~dofs^1.25, its Krylov count growing from 56 to 128
+per Newton iteration over 3.7k-155k dofs). The Jacobian is not symmetric (the
 updated-Lagrangian geometric terms and the consistent tangent of the rotated stress), so
 the Krylov method is GMRES, not CG. GAMG needs the near-nullspace of the operator, the
 rigid-body motions (3 in 2D, 6 in 3D), to build coarse spaces that represent them; they
@@ -13,14 +14,17 @@ moves.
 
 Which: ``solver.linear_solver`` in the scene, "lu", "gmres-gamg" or "auto". "auto" is LU
 for 2D cells (MUMPS on 2D meshes of any size this project uses is faster than a Krylov
-solve) and for 3D problems below ``ITERATIVE_ABOVE`` dofs, GMRES-GAMG above. That
-threshold is NOT a measured crossover: benchmarks/scaling_3d.py (results in
-benchmarks/results/scaling_3d.md) found GMRES-GAMG 4-7x slower per Newton iteration than
-MUMPS at every measured size (3.7k-17.8k dofs, 1 and 2 ranks, 56-84 Krylov iterations per
-Newton iteration), with no crossover of the fits within 100x that range; LU's memory
-(0.29 GB at 17.8k dofs on one rank) is what the iterative solver saves. Where GAMG starts
-to win, if it does with these settings, is still to be measured on larger meshes.
-
+solve) and for 3D problems up to ``ITERATIVE_ABOVE`` dofs, GMRES-GAMG above. Where that is
+(benchmarks/scaling_3d.py, results in benchmarks/results/scaling_3d.md, octant, one rank):
+GMRES-GAMG was slower than MUMPS at every measured size, by 3.9x at 38k dofs, 2.8x at 70k
+and 1.8x at 155k (the largest run here: 21 s per Newton iteration for LU, 38 s for GAMG);
+the fits over the three largest meshes cross at about 460k dofs, where LU would need
+about 11 GB. That crossover is an extrapolation by a factor of three from the largest
+measured mesh; ``ITERATIVE_ABOVE`` is set to it. On two ranks (this machine's two cores)
+LU was 2.9x and 2.3x faster at 38k and 70k dofs and the fits cross near 660k, a weaker
+estimate (its smallest mesh ran under heavier load than the others). On many ranks,
+where a V-cycle distributes and a sparse factorisation does not, the crossover would
+come down; that is not measured here.
 Does it give the direct solver's answer? Newton stops on the nonlinear residual
 (solver.force_tolerance), not on the linear one, so an inexact linear solve changes the
 iterates, not the converged solution: the Krylov tolerance ``KRYLOV_RTOL`` is tight enough
@@ -34,9 +38,10 @@ import numpy as np
 
 from compaction.compat import PETSc
 
-#: dofs above which "auto" takes GMRES-GAMG in 3D: a memory guard, not a measured
-#: crossover (see the module docstring and benchmarks/results/scaling_3d.md)
-ITERATIVE_ABOVE = 60_000
+#: dofs above which "auto" takes GMRES-GAMG in 3D: the crossover of the LU and GAMG fits
+#: of benchmarks/results/scaling_3d.md (one rank; extrapolated from 155k dofs, see the
+#: module docstring)
+ITERATIVE_ABOVE = 460_000
 
 #: relative tolerance of each Krylov solve (on the preconditioned residual)
 KRYLOV_RTOL = 1e-8
