@@ -13,12 +13,12 @@ Conventions (the octant's, on both cells):
   coarse tetrahedra it is the better estimate of the contact pressure. The facet-quadrature
   area A_i counts only the points under positive pressure; on coarse contact elements it
   falls short of the touching surface, the more so the stiffer the penalty: on the wedge's
-  0.0225 R0 contact elements, yield strain 1e-3, gamma0 10 instead of 1 moves Sigma_m at D = 0.56 by 1.7 %
-  but p_i from 2.99 to 3.58 sigma_Y (benchmarks/results/sphere_contact_pressure.md). At the paper's yield strain
-  1e-4 (gamma ~ E / h ten times stiffer) and a / R0 = 0.05-0.15: p_i 3.81 / 3.45 / 3.16 and
+  0.0225 R0 contact elements at yield strain 1e-3, gamma0 10 instead of 1 moves Sigma_m at
+  D = 0.56 by 1.7 % but p_i from 2.99 to 3.58 sigma_Y. At the paper's yield strain 1e-4
+  (gamma ~ E / h ten times stiffer) and a / R0 = 0.05-0.15: p_i 3.81 / 3.45 / 3.16 and
   p_i_nodes 3.21 / 3.00 / 2.94 sigma_Y on contact elements 0.0225 / 0.015 / 0.0105 R0, both
-  falling towards Ishlinsky's 2.84, the node estimate faster
-  (benchmarks/results/sphere_contact_pressure.md);
+  falling towards Ishlinsky's 2.84, the node estimate faster (both measurements:
+  benchmarks/results/sphere_contact_pressure.md);
 - ``F_i``: the force on plate i within the octant (a quarter of the contact's force; the
   wedge's doubled), and ``p_i = F_i / A_i`` the mean contact pressure;
 - ``Sigma_i = -F_i / (b_j b_k)``: the macroscopic stress, the force 4 F_i on the cell face

@@ -25,6 +25,7 @@ LU was 2.9x and 2.3x faster at 38k and 70k dofs and the fits cross near 660k, a 
 estimate (its smallest mesh ran under heavier load than the others). On many ranks,
 where a V-cycle distributes and a sparse factorisation does not, the crossover would
 come down; that is not measured here.
+
 Does it give the direct solver's answer? Newton stops on the nonlinear residual
 (solver.force_tolerance), not on the linear one, so an inexact linear solve changes the
 iterates, not the converged solution: the Krylov tolerance ``KRYLOV_RTOL`` is tight enough
