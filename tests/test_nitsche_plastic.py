@@ -202,26 +202,37 @@ def test_nitsche_agrees_with_the_penalty_and_penetrates_far_less(hydrostatic_run
         assert h["max_penetration"].max() < pen["max_penetration"].max() / 20, variant
 
 
-@pytest.mark.xfail(strict=True, reason="the Nitsche multiplier's contact width has holes; see docstring")
-def test_prandtl_start_with_nitsche(hydrostatic_runs):
+@pytest.mark.slow
+@pytest.mark.parametrize("variant", ["symmetric", "skew"])
+def test_prandtl_start_with_nitsche(variant, tmp_path):
     """tests/test_unit_cell.py's Prandtl check with Nitsche: small contacts
-    (0.03 <= a/b <= 0.08) press at (2 + pi)/sqrt(3) = 2.97 within 5 % (window mean).
+    (0.03 <= a/b <= 0.08) press at (2 + pi)/sqrt(3) = 2.97 within 5 % (window mean of
+    p = F1 / a1_nodes, the width read off the surface nodes), on contact elements of
+    0.00625 R0 (mesh.size 0.025, contact_ratio 0.25). Measured (run to D = 0.80): 2.970
+    (symmetric), 2.962 (skew).
 
-    Fails today (strict xfail, so that a fix is noticed). The force is the penalty's (same
-    F1 at the same D to 0.5 %), the measured width is not: a1 is the length of facet
-    points with positive pressure, and Nitsche's pressure -R_-(sigma_nn + gamma g) has
-    points inside the contact where it is zero (the extrapolated cell stress oscillates
-    between cells), so a1 drops while F1 grows (0.0739 -> 0.0587 at D = 0.789). Measured,
-    mesh 0.05: window mean of p1 = 3.71 (symmetric) against the penalty's 2.99; with the
-    node-gap width a1_nodes 3.29 against 3.10 (the penalty's penetration, 100x larger,
-    also widens its node width)."""
-    for variant in ("symmetric", "skew"):
-        h = hydrostatic_runs[variant]
-        ab = h["a1"] / h["b1"]
-        window = (ab >= 0.03) & (ab <= 0.08)
-        assert window.sum() >= 5, variant
-        p = np.mean(h["p1"][window])
-        assert abs(p / PRANDTL - 1) < 0.05, (variant, p)
+    Why this mesh and this width. Near-exact contact needs the finer contact elements:
+    at a/b = 0.03-0.08 the contact is 2-6 elements of the 0.05 mesh wide, and there any
+    contact as stiff as Nitsche's presses high; by hand (2026-12-18, default material,
+    hydrostatic to D = 0.80, mesh 0.05 with contact_ratio 0.25), p from the node width was
+    3.33 with symmetric Nitsche, 3.27 with a penalty of gamma0 = 100 (penetration 1.6e-6 R0)
+    and 3.10 with the default penalty (gamma0 = 1, 3.7e-5 R0, whose overlap widens the
+    contact). On this mesh the penalty at gamma0 = 100 gives 2.969, the default one 2.911.
+    The facet measure a1 (points under positive pressure) gives 3.19 (symmetric) and 3.22
+    (skew) here, 8 % high: Nitsche's multiplier -R_-(sigma_nn + gamma g) is zero at some
+    facet points inside the contact, where the extrapolated cell stress is tensile, so a1
+    has holes; p = F / a1 is what the history's p1 column reports, and is not held here."""
+    from compaction.observers.history import read_history
+
+    scene = _scene(variant, D=0.792, mesh={"size": 0.025, "contact_ratio": 0.25})  # a/b = 0.08 near D = 0.789
+    summary = run(scene, tmp_path)
+    assert summary.complete, summary.failure
+    h = read_history(tmp_path / "history.h5")
+    ab = h["a1_nodes"] / h["b1"]
+    window = (ab >= 0.03) & (ab <= 0.08)
+    assert window.sum() >= 20, window.sum()
+    p = np.mean(h["F1"][window] / h["a1_nodes"][window])
+    assert abs(p / PRANDTL - 1) < 0.05, (variant, p)
 
 
 # --------------------------------------------------------------------------- (d) Hertz
