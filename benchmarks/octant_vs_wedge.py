@@ -39,6 +39,8 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 RESULTS = HERE / "results"
+sys.path.insert(0, str(HERE))
+from sphere_ladder import _window  # noqa: E402  (the ladder's window mean, D +- 0.005)
 DENSITIES = (0.60, 0.70, 0.80)
 
 SCENE = """name = "{name}"
@@ -64,11 +66,6 @@ RUNS = {
     "wedge-hydrostatic": dict(cell="wedge", path="hydrostatic", D=0.85),
     "octant-closed-die": dict(cell="octant", path="closed-die", D=0.80),
 }
-
-
-def _window(D, y, c, half=0.005):
-    m = (D >= c - half) & (D <= c + half)
-    return float(np.mean(y[m])) if m.sum() else float("nan")
 
 
 INTERVALS = ((0.60, 0.70), (0.70, 0.80))
@@ -130,6 +127,7 @@ def main():
     import h5py
 
     from compaction.observers.history import read_history
+    from compaction.workshare import atomic_write
 
     out = Path(args.out)
     runs = {}
@@ -190,9 +188,7 @@ def main():
                      ", ".join(f"{a / b:.2f} at D = {d:.2f}" for a, b, d in zip(c, w, DENSITIES)) + ".")
     text = "\n".join(lines) + "\n"
     RESULTS.mkdir(exist_ok=True)
-    tmp = RESULTS / "octant_vs_wedge.md.tmp"
-    tmp.write_text(text)
-    os.replace(tmp, RESULTS / "octant_vs_wedge.md")
+    atomic_write(RESULTS / "octant_vs_wedge.md", text)
     print(text)
 
 

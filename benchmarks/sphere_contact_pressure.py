@@ -70,6 +70,7 @@ def main():
     ap.add_argument("--out", default=str(RESULTS / "sphere_contact_pressure.md"))
     args = ap.parse_args()
     from compaction.compat import software_versions
+    from compaction.workshare import atomic_write
 
     lines = ["# Isolated-contact pressure of the sphere, wedge, hydrostatic", "",
              "Written by `benchmarks/sphere_contact_pressure.py` (see its docstring). Means over the increments "
@@ -96,10 +97,7 @@ def main():
     lines += ["", f"Machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at the end; "
               + ", ".join(f"{k} {val}" for k, val in v.items()) + "."]
     text = "\n".join(lines) + "\n"
-    out = Path(args.out)
-    tmp = out.with_suffix(".md.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, out)
+    atomic_write(Path(args.out), text)
     print(text)
 
 
