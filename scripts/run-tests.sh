@@ -11,7 +11,9 @@
 # there then and only then); every other failure is propagated.
 #
 # The serial leg runs on PYTEST_WORKERS processes (default: all cores) with pytest-xdist when
-# it is installed; tests/conftest.py keeps tests that share an FE run on one worker.
+# it is installed; tests/conftest.py keeps tests that share an FE run on one worker. It ends
+# with pytest's list of the 25 slowest tests (--durations), so that a CI log says where
+# its time went.
 #
 # Environment: PYTHON (default python3), MPIEXEC (default mpiexec), MPI_NP (default 2),
 # MPI_TIMEOUT seconds for the MPI leg (default 1800; a rank that dies while the other
@@ -52,9 +54,9 @@ fi
 quoted() { printf '%q ' "$@"; }
 
 # ${args[@]+...}: bash < 4.4 treats an empty array as unset under `set -u`.
-echo "== $label: serial: $(quoted "$PYTHON" -m pytest ${xdist[@]+"${xdist[@]}"} ${serial_m[@]+"${serial_m[@]}"} ${args[@]+"${args[@]}"})"
+echo "== $label: serial: $(quoted "$PYTHON" -m pytest --durations=25 ${xdist[@]+"${xdist[@]}"} ${serial_m[@]+"${serial_m[@]}"} ${args[@]+"${args[@]}"})"
 t0=$SECONDS
-"$PYTHON" -m pytest ${xdist[@]+"${xdist[@]}"} ${serial_m[@]+"${serial_m[@]}"} ${args[@]+"${args[@]}"}
+"$PYTHON" -m pytest --durations=25 ${xdist[@]+"${xdist[@]}"} ${serial_m[@]+"${serial_m[@]}"} ${args[@]+"${args[@]}"}
 rc=$?
 echo "== $label: serial leg exit $rc ($((SECONDS - t0)) s)"
 if [ $rc -ne 0 ]; then

@@ -123,10 +123,4 @@ DEFAULT_TO_098 = {"path": {"target_density": 0.98}}
 def residual(cell, x=None):
     """The residual of ``cell`` as SNES sees it (a new PETSc vector), at the iterate ``x``
     (SNES's layout of du; du = 0 when None: the start of an increment)."""
-    s = cell.solver
-    if x is None:
-        x = s.x.duplicate()
-        x.set(0.0)
-    b = s.b.duplicate()
-    s._residual(None, x, b)
-    return b
+    return cell.solver.residual(x)

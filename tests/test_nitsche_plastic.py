@@ -42,8 +42,9 @@ def _compacted(scene):
 # --------------------------------------------------------------------------- (a) restart
 
 
-@pytest.mark.parametrize("variant, path", [("symmetric", "closed-die"), ("skew", "hydrostatic")])
-def test_increment_restarts_from_the_converged_residual(variant, path):
+@pytest.mark.parametrize("variant, path, N", [("symmetric", "closed-die", 0.0), ("skew", "hydrostatic", 0.0),
+                                              ("plain", "closed-die", 0.3)])
+def test_increment_restarts_from_the_converged_residual(variant, path, N):
     """After commit (mesh moved, du = 0, plates where they were) the residual equals the
     converged residual of the increment to round-off. Closed die: quarter cell, two
     plates; hydrostatic: eighth cell, with the sliding-line penalty on y = x integrated
@@ -54,8 +55,11 @@ def test_increment_restarts_from_the_converged_residual(variant, path):
     cell's difference is 1.2e-8; with the old facet stress (extrapolated history) ~1e-2.
     With the increment of 5e-5 now used (2e-4 failed to converge for skew from the
     dolfinx 0.9 state; the step is not what is tested), at the 1e-8 Newton stop:
-    8.2e-11 (closed die) and 7.2e-10 (eighth)."""
-    cell, path_, t_end = _compacted(_scene(variant, D=0.795, path=path))
+    8.2e-11 (closed die) and 7.2e-10 (eighth). Plain (theta = 0) with N = 0.3 (the frozen
+    linearisation of the return is refreshed at du = 0 after the commit), closed die:
+    9.1e-11 (|b_conv| = 4.6e-11).
+    Whole runs, every increment, every variant and path: benchmarks/restart_residual.py."""
+    cell, path_, t_end = _compacted(_scene(variant, D=0.795, path=path, N=N))
     s = cell.solver
     cell.move_plates(path_, t_end + 5e-5)
     assert s.solve().converged
@@ -254,3 +258,38 @@ def test_hertz_with_nitsche(theta, steps, step):
     assert abs(a / hertz_half_width(P) - 1) < 0.03, (a, hertz_half_width(P))
     for d, P, a in rows:
         assert abs(P / hertz_force(d) - 1) < 0.01, (d, P, hertz_force(d))
+
+
+# --------------------------------------------------------------------------- (e) probe
+
+
+@pytest.mark.slow
+def test_yield_surface_probe_with_nitsche(tmp_path):
+    """The probe (unload, checkpoint, restore, reload; compaction/probe) with symmetric
+    Nitsche: the facet stress has no state of its own, so restore needs nothing new.
+    Hydrostatic precompact D = 0.80, mesh 0.05 (as tests/test_probe.py). Reloading along
+    the loading direction (psi = 45) re-yields at the loading point within 1 % (the
+    penalty's test and tolerance), and the psi = 0 point lies within 1 % of the
+    penalty's. Measured: 45 deg -0.40261 against the loading point -0.40266 (0.01 %);
+    0 deg (-0.1122, -0.4027) against the penalty's (-0.1101, -0.4014), 0.6 %. (At
+    D = 0.85 on this mesh Nitsche's surface is 0.9-2.2 % outside the penalty's, all three
+    variants, the reloading tangent decaying over ~1e-4 strain instead of collapsing; on
+    the default mesh 0.025 that gap is 0.01-0.05 % at psi = -60, 0, 45: a contact-edge
+    resolution effect.)"""
+    from compaction.probe import ProbeSettings, probe_yield_surface
+
+    points = {}
+    for variant in ("penalty", "symmetric"):
+        result = probe_yield_surface(_scene(variant, D=0.80, mesh={"size": 0.05}), tmp_path / variant,
+                                     ProbeSettings(angles=(0.0, 45.0)))
+        assert result.failure is None, (variant, result.failure)
+        by = {p.psi: p for p in result.probes}
+        for psi in (0.0, 45.0):
+            assert by[psi].status == "done", (variant, psi, by[psi].reason)
+        points[variant] = {psi: np.array([by[psi].yield_point.Sigma1, by[psi].yield_point.Sigma2]) for psi in by}
+        if variant == "symmetric":
+            loaded = np.asarray(result.unloaded.Sigma_loaded)
+    S45 = points["symmetric"][45.0]
+    assert np.hypot(*(S45 - loaded)) <= 0.01 * np.hypot(*loaded), (S45, loaded)
+    S0, P0 = points["symmetric"][0.0], points["penalty"][0.0]
+    assert np.hypot(*(S0 - P0)) <= 0.01 * np.hypot(*P0), (S0, P0)

@@ -83,7 +83,11 @@ class Discretisation:
     # converged one by (stretch - 1) x the symmetry reaction (measured, mesh 0.05: up to
     # 1.8e-6 per increment to D = 0.80; 1.2e-8 for one increment of 2e-4 at D = 0.795).
     # None: on with Nitsche, whose restart is exact otherwise; off with the penalty, which
-    # keeps its results bit for bit (the effect is below its Newton tolerance, 1e-5).
+    # keeps its results bit for bit. The penalty's restart is then off by up to 1.1e-3
+    # (N = 0, to D = 0.95) and 2e-3 (N = 0.3, to 0.90) sigma_Y R0 at nodes of y = x (mesh
+    # 0.05, benchmarks/restart_residual.md), which its Newton removes in the increment's first
+    # iterations: on, the default scene to D = 0.95 took 2647 + 440 iterations against
+    # 2576 + 400 off and moved Sigma_m(0.90) by 0.08 % (measured 2026-12-18).
     sliding_on_current_line: bool | None = None
 
     def __post_init__(self):

@@ -94,6 +94,16 @@ class IncrementSolver:
         if extra is not None:
             extra(A)
 
+    def residual(self, x=None):
+        """The residual SNES sees (a new vector) at the iterate ``x`` (SNES's layout of du;
+        du = 0 when None: the start of an increment). Leaves du at ``x``."""
+        if x is None:
+            x = self.x.duplicate()
+            x.set(0.0)
+        b = self.b.duplicate()
+        self._residual(None, x, b)
+        return b
+
     def solve(self) -> SolveResult:
         self._norms = []
         du = self.problem.du
