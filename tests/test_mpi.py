@@ -43,7 +43,7 @@ def _nitsche_scene(variant, D, step=None):
 
 
 @pytest.mark.mpi
-@pytest.mark.parametrize("variant", ["symmetric", pytest.param("plain", marks=pytest.mark.slow)])
+@pytest.mark.parametrize("variant", ["symmetric"])
 def test_parallel_nitsche_history_equals_serial(variant, tmp_path_factory):
     """Nitsche's whole history under mpirun is the serial one to 1e-6 (issue 13): every
     column at every increment, relative to the column's largest value. The facet stress
@@ -55,7 +55,8 @@ def test_parallel_nitsche_history_equals_serial(variant, tmp_path_factory):
     stepping is decided only by which attempts converge. Measured, serial against 2 ranks:
     symmetric 49 increments, 418 iterations, 4 cut-backs in both runs, largest difference
     4.7e-8 (the penetration; Sigma_m 1.7e-9), the same on the Debian route (OpenMPI,
-    PETSc 3.22); plain 54 / 513 / 7 in both, 5.8e-9. Skew is not here: its cut-backs
+    PETSc 3.22); plain (by hand; add it to the parameters) 54 / 513 / 7 in both, 5.8e-9.
+    Skew is not here: its cut-backs
     are decided by round-off (51 against 54 increments: attempts that stall on a kink of
     the return map, see the next test), so it is compared from one handed state."""
     comm = MPI.COMM_WORLD

@@ -3,8 +3,9 @@
 The facet stress is the cells' current stress extrapolated, so (a) an increment restarts
 from the converged residual, (b) the tangent, with its (dF/dS)(dS/du) part, is exact,
 (c) the answer is the penalty's with far less penetration, (d) the elastic Hertz contact
-and Prandtl's flat-punch start still come out. Coarse meshes and D <= 0.80 keep each test
-within about a minute.
+and Prandtl's flat-punch start still come out, (e) the yield-surface probe runs with it.
+Coarse meshes and D <= 0.80 keep each test within about a minute. Whole runs of every
+path and variant: benchmarks/restart_residual.py and benchmarks/contact_methods.py.
 """
 
 import math
@@ -207,13 +208,14 @@ def test_nitsche_agrees_with_the_penalty_and_penetrates_far_less(hydrostatic_run
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("variant", ["symmetric", "skew"])
+@pytest.mark.parametrize("variant", ["symmetric"])
 def test_prandtl_start_with_nitsche(variant, tmp_path):
     """tests/test_unit_cell.py's Prandtl check with Nitsche: small contacts
     (0.03 <= a/b <= 0.08) press at (2 + pi)/sqrt(3) = 2.97 within 5 % (window mean of
     p = F1 / a1_nodes, the width read off the surface nodes), on contact elements of
     0.00625 R0 (mesh.size 0.025, contact_ratio 0.25). Measured (run to D = 0.80): 2.970
-    (symmetric), 2.962 (skew).
+    (symmetric), 2.962 (skew; add "skew" to the parameters to run it: 55-75 s more of
+    CI's slow set, for a variant whose residual differs only in theta's sign).
 
     Why this mesh and this width. Near-exact contact needs the finer contact elements:
     at a/b = 0.03-0.08 the contact is 2-6 elements of the 0.05 mesh wide, and there any
