@@ -52,7 +52,10 @@ DEFAULT_CASES = ("hydrostatic", "closed-die", "N0.3", "psi30")
 VARIANTS = {"penalty": {"variant": "penalty"}, "symmetric": {"variant": "symmetric", "gamma0": 100.0},
             "skew": {"variant": "skew", "gamma0": 100.0}, "plain": {"variant": "plain", "gamma0": 100.0}}
 MESH = {"size": 0.05, "contact_ratio": 0.25}
-PENALTY_NOTE = ("The penalty's jump on the eighth cell (hydrostatic, N0.3) is its sliding-line penalty on y = x, which it integrates over the reference line (Discretisation.sliding_on_current_line is off with the penalty, compaction/model/increment.py): (stretch - 1) x the symmetry reaction; the quarter cell has no sliding line.")
+PENALTY_NOTE = ("The penalty's jump on the eighth cell (hydrostatic, N0.3) is its sliding-line penalty on y = x, "
+                "which it integrates over the reference line (Discretisation.sliding_on_current_line is off with "
+                "the penalty, compaction/model/increment.py): (stretch - 1) x the symmetry reaction; the quarter "
+                "cell has no sliding line.")
 
 
 def check_run(path_name: str, variant: str, mesh: dict = MESH) -> dict:

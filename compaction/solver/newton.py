@@ -97,11 +97,14 @@ class IncrementSolver:
     def residual(self, x=None):
         """The residual SNES sees (a new vector) at the iterate ``x`` (SNES's layout of du;
         du = 0 when None: the start of an increment). Leaves du at ``x``."""
-        if x is None:
+        zero = x is None
+        if zero:
             x = self.x.duplicate()
             x.set(0.0)
         b = self.b.duplicate()
         self._residual(None, x, b)
+        if zero:
+            x.destroy()
         return b
 
     def solve(self) -> SolveResult:
