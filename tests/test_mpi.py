@@ -56,9 +56,9 @@ def test_parallel_nitsche_history_equals_serial(variant, tmp_path_factory):
     symmetric 49 increments, 418 iterations, 4 cut-backs in both runs, largest difference
     4.7e-8 (the penetration; Sigma_m 1.7e-9), the same on the Debian route (OpenMPI,
     PETSc 3.22); plain (by hand; add it to the parameters) 54 / 513 / 7 in both, 5.8e-9.
-    Skew is not here: its cut-backs
-    are decided by round-off (51 against 54 increments: attempts that stall on a kink of
-    the return map, see the next test), so it is compared from one handed state."""
+    Skew is not here: its cut-backs are decided by round-off (51 against 54 increments:
+    attempts that stall on a kink of the return map, see the next test), so it is
+    compared from one handed state."""
     comm = MPI.COMM_WORLD
     scene = _nitsche_scene(variant, 0.79, step=1e-4)
     base = comm.bcast(str(tmp_path_factory.mktemp("mpi_nitsche")) if comm.rank == 0 else None, root=0)

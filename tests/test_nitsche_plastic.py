@@ -226,8 +226,10 @@ def test_prandtl_start_with_nitsche(variant, tmp_path):
     contact). On this mesh the penalty at gamma0 = 100 gives 2.969, the default one 2.911.
     The facet measure a1 (points under positive pressure) gives 3.19 (symmetric) and 3.22
     (skew) here, 8 % high: Nitsche's multiplier -R_-(sigma_nn + gamma g) is zero at some
-    facet points inside the contact, where the extrapolated cell stress is tensile, so a1
-    has holes; p = F / a1 is what the history's p1 column reports, and is not held here."""
+    facet points inside the contact, where the surface has lifted by a small gap (by hand,
+    to D = 0.792: counting also the points with g < 0 as touching gives 3.21, with
+    g < 1e-7 R0 3.14), so a1 has holes; p = F / a1 is what the history's p1 column
+    reports, and is not held here."""
     from compaction.observers.history import read_history
 
     scene = _scene(variant, D=0.792, mesh={"size": 0.025, "contact_ratio": 0.25})  # a/b = 0.08 near D = 0.789
