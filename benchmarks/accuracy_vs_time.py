@@ -15,7 +15,8 @@ For each case (hydrostatic and closed-die, N = 0 and N = 0.3, to D = 0.95) it
 3. records wall time, Newton iterations (the cut-back attempts' included), increments, peak
    memory, and the error against the reference: the largest relative error over
    D in [0.80, 0.95] of Sigma_m(D) and of a/b(D), and of the window means of p(a/b) over the
-   a/b the reference reaches in that range (p = F/a saws as the contact front moves).
+   a/b the reference reaches in that range (p = F/a saws as the contact front moves), and
+   the signed error of Sigma_m at D = 0.80, 0.85, 0.90 and 0.95.
 
 Writes benchmarks/results/accuracy_vs_time.md (the table, the machine and the versions) and
 accuracy_vs_time.png (error against time, one panel per case, this code and the baseline as
@@ -50,6 +51,7 @@ CASES = {
 }
 TARGET = 0.95
 D_RANGE = (0.80, 0.95)
+AT_DENSITIES = (0.80, 0.85, 0.90, 0.95)
 REFERENCE = {"mesh.size": 0.0125, "mesh.contact_ratio": 0.5, "solver.max_increment": 2.5e-4,
              "solver.force_tolerance": 1e-9}
 
@@ -118,8 +120,17 @@ def run_one(tree: Path, toml: str, out: Path) -> dict:
     wall = time.perf_counter() - t0
     stdout, stderr = p.stdout.read(), p.stderr.read()
     p.returncode = os.waitstatus_to_exitcode(status)
-    return {"wall": wall, "rss_mb": usage.ru_maxrss / 1024.0, "code": p.returncode,
+    info = {"wall": wall, "rss_mb": usage.ru_maxrss / 1024.0, "code": p.returncode,
             "message": (stdout + stderr).strip().splitlines()[-1:] or [""]}
+    _atomic(out / "run.json", json.dumps(info).encode())  # what --reuse reads back
+    return info
+
+
+def reused(toml: str, out: Path) -> dict | None:
+    """The measurement a previous invocation left in ``out`` for the same scene, or None."""
+    if (out / "run.json").exists() and (out / "input.toml").exists() and (out / "input.toml").read_text() == toml:
+        return {**json.loads((out / "run.json").read_text()), "reused": True}
+    return None
 
 
 def read(out: Path) -> dict | None:
@@ -130,6 +141,7 @@ def read(out: Path) -> dict | None:
         return None
     with h5py.File(path) as h5:
         h = {k: h5[k][...] for k in h5.keys()}
+    h["cutback_iterations_recorded"] = "failed_iterations" in h  # older histories lack the column
     if "failed_iterations" not in h:
         h["failed_iterations"] = np.zeros_like(h["D"])
     return h
@@ -144,6 +156,8 @@ def errors(h: dict, ref: dict) -> dict:
     for name, f in (("Sigma_m", lambda x: x["Sigma_m"]), ("a/b", lambda x: x["a1"] / x["b1"])):
         r, v = np.interp(D, ref["D"], f(ref)), np.interp(D, h["D"], f(h))
         out[name] = float(np.max(np.abs(v / r - 1)))
+    for d in AT_DENSITIES:  # signed, at single densities: the sawtooth shows as a change of sign
+        out[f"Sigma_m at {d}"] = float(np.interp(d, h["D"], h["Sigma_m"]) / np.interp(d, ref["D"], ref["Sigma_m"]) - 1)
     sel = (ref["D"] >= D_RANGE[0]) & (ref["D"] <= D_RANGE[1])
     ab_lo, ab_hi = (ref["a1"] / ref["b1"])[sel].min(), (ref["a1"] / ref["b1"])[sel].max()
     xr, pr = window_means(ref["a1"] / ref["b1"], ref["p1"], 0.02)
@@ -176,6 +190,8 @@ def main():
     ap.add_argument("--baseline", default="cc39dfc", help="commit for the second series ('' for none)")
     ap.add_argument("--jobs", type=int, default=1, help="runs at a time (each is serial)")
     ap.add_argument("--only", help="comma-separated setting labels to run (default: all)")
+    ap.add_argument("--reuse", action="store_true", help="take a setting's run (wall time, memory, history) "
+                    "from --work when a previous invocation left one for the same scene, instead of running it")
     ap.add_argument("--quick", action="store_true", help="smoke test of the script: D = 0.82, reference on "
                     "mesh 0.025, the default and mesh 0.05 only, results into out/")
     ap.add_argument("--work", default=str(ROOT / "out" / "accuracy_vs_time"))
@@ -218,7 +234,7 @@ def main():
         if row.setting.series == "baseline":
             toml = _strip_new_fields(toml, tree)
         out = work / row.setting.series / row.case / row.setting.label.replace(" ", "_").replace("=", "")
-        row.info = run_one(tree, toml, out)
+        row.info = (args.reuse and reused(toml, out)) or run_one(tree, toml, out)
         row.hist = read(out)
         if row.hist is not None and refs[row.case] is not None:
             row.err = errors(row.hist, refs[row.case])
@@ -239,22 +255,28 @@ def write(rows, cases, results: Path, args):
              f"{os.getloadavg()[0]:.1f} at the end, {args.jobs} run(s) at a time; dolfinx {v['dolfinx']}, "
              f"PETSc {v['petsc']}. Reference: mesh {REFERENCE['mesh.size']}, increments <= "
              f"{REFERENCE['solver.max_increment']:g}, Newton to {REFERENCE['solver.force_tolerance']:g} sigma_Y R0. "
-             f"Errors: largest relative error over D in [{D_RANGE[0]}, {D_RANGE[1]}] (p: window means over a/b).", "",
+             f"Errors: largest relative error over D in [{D_RANGE[0]}, {D_RANGE[1]}] (p: window means over a/b)." +
+             (f" {sum(bool(r.info.get('reused')) for r in rows)} of {len(rows)} runs reused (--reuse) from an earlier "
+              "invocation, with that invocation's wall times and memory." if any(r.info.get("reused") for r in rows)
+              else ""), "",
              "| case | code | setting | wall s | peak MB | increments | Newton its (all) | its / incr. | "
-             "Sigma_m err | a/b err | p(a/b) err | note |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "Sigma_m err | a/b err | p(a/b) err | " + " | ".join(f"Sigma_m at {d}" for d in AT_DENSITIES) + " | note |",
+             "|---|---|---|---|---|---|---|---|---|---|---|" + "---|" * len(AT_DENSITIES) + "---|"]
     for r in rows:
         h = r.hist
         if h is None:
             lines.append(f"| {r.case} | {r.setting.series} | {r.setting.label} | {r.info.get('wall', 0):.1f} | "
-                         f"{r.info.get('rss_mb', 0):.0f} | - | - | - | - | - | - | failed: {r.info.get('message')} |")
+                         f"{r.info.get('rss_mb', 0):.0f} | - | - | - | - | - | - | " + "- | " * len(AT_DENSITIES) +
+                         f"failed: {r.info.get('message')} |")
             continue
         n = len(h["D"])
         its = int(h["newton_iterations"].sum() + h["failed_iterations"].sum())
+        note = "" if h["cutback_iterations_recorded"] else "its of the cut-back attempts not in its history"
         e = r.err
         lines.append(f"| {r.case} | {r.setting.series} | {r.setting.label} | {r.info['wall']:.1f} | "
                      f"{r.info['rss_mb']:.0f} | {n} | {its} | {its / n:.1f} | {100 * e.get('Sigma_m', np.nan):.2f} % | "
-                     f"{100 * e.get('a/b', np.nan):.2f} % | {100 * e.get('p(a/b)', np.nan):.2f} % | |")
+                     f"{100 * e.get('a/b', np.nan):.2f} % | {100 * e.get('p(a/b)', np.nan):.2f} % | " +
+                     "".join(f"{100 * e.get(f'Sigma_m at {d}', np.nan):+.2f} % | " for d in AT_DENSITIES) + f"{note} |")
     text = "\n".join(lines) + "\n"
     results.mkdir(parents=True, exist_ok=True)
     _atomic(results / "accuracy_vs_time.md", text.encode())

@@ -276,10 +276,10 @@ def test_yield_surface_probe_with_nitsche(tmp_path):
     penalty's test and tolerance), and the psi = 0 point lies within 1 % of the
     penalty's. Measured: 45 deg -0.40261 against the loading point -0.40266 (0.01 %);
     0 deg (-0.1122, -0.4027) against the penalty's (-0.1101, -0.4014), 0.6 %. (At
-    D = 0.85 on this mesh Nitsche's surface is 0.9-2.2 % outside the penalty's, all three
-    variants, the reloading tangent decaying over ~1e-4 strain instead of collapsing; on
-    the default mesh 0.025 that gap is 0.01-0.05 % at psi = -60, 0, 45: a contact-edge
-    resolution effect.)"""
+    D = 0.85 on this mesh the three variants' points lie up to 1.5-2.2 % outside the
+    penalty's and 1.0-1.6 % inside at the corner, psi = -15; on the default mesh 0.025
+    the symmetric variant's are within 0.05 % at psi = -60, 0, 45: a contact-edge
+    resolution effect. benchmarks/results/probe_contact_methods_D0.85_size*.md.)"""
     from compaction.probe import ProbeSettings, probe_yield_surface
 
     points = {}
