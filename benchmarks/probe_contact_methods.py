@@ -88,6 +88,7 @@ def table(rows, args, argv) -> str:
 
 def main():
     from compaction.probe import DEFAULT_ANGLES
+    from compaction.workshare import atomic_write
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--D", type=float, default=0.85, help="density of the hydrostatic precompact")
@@ -111,9 +112,7 @@ def main():
     text = table(rows, args, argv)
     out = Path(args.out) / f"probe_contact_methods_D{args.D:g}_size{args.mesh_size:g}.md"
     out.parent.mkdir(parents=True, exist_ok=True)
-    partial = out.with_name(out.name + ".partial")
-    partial.write_text(text)
-    os.replace(partial, out)
+    atomic_write(out, text)
     print(text)
 
 
