@@ -113,12 +113,23 @@ def test_checkpoint_restore_gives_a_bit_identical_continuation():
     """Restore, re-run an increment: every array is the same bit for bit (serially; on
     several ranks the restored state is, the re-solved one to round-off). N = 0.2 so the
     frozen return-map fields are part of the state; the increment is a probe-like one
-    (both plates, different rates) that yields."""
+    (both plates, different rates) that yields. Under MPI every check is decided on all
+    ranks together (a rank's own arrays are its part of the mesh): a check that failed on
+    one rank alone would send it to the next test while the others wait in this one's
+    next solve (seen once in CI on the Debian route, 2026-12-18: the MPI leg hung)."""
     from compaction.simulation import UnitCell, advance, step_control
     from compaction.strain_path import compaction_path
 
     cell = UnitCell(with_changes(scene(0.79, N=0.2), mesh={"cell": "quarter"}))
     P = cell.problem
+    comm = P.mesh.comm
+
+    def everywhere(ok, what):
+        assert comm.allreduce(bool(ok), op=MPI.LAND), what
+
+    def largest(a):
+        return comm.allreduce(float(np.max(a)) if np.size(a) else -np.inf, op=MPI.MAX)
+
     advance(cell, *compaction_path(cell.scene), step_control(cell.scene))
     cp = P.checkpoint()
     b0 = np.array([float(b.value) for b in P.plate_positions])
@@ -134,23 +145,23 @@ def test_checkpoint_restore_gives_a_bit_identical_continuation():
                     F=np.array(P.plate_forces()))
 
     first = increment()
-    assert not np.array_equal(first["x"], cp.geometry)  # the increment did move the mesh
-    assert np.max(first["p"] - cp.arrays["plastic_strain"]) > 0  # ... and yielded
+    everywhere(largest(np.abs(first["x"] - cp.geometry)) > 0, "the increment did not move the mesh")
+    assert largest(first["p"] - cp.arrays["plastic_strain"]) > 0  # ... and it yielded (somewhere)
     increment()  # wander further, so restore has something to undo
     P.restore(cp)
-    assert np.array_equal(P.mesh.geometry.x, cp.geometry)
+    everywhere(np.array_equal(P.mesh.geometry.x, cp.geometry), "geometry")
     assert [float(b.value) for b in P.plate_positions] == list(b0)
     for key, f in P.state_functions().items():  # the whole state is back, bit for bit
-        assert np.array_equal(f.x.array, cp.arrays[key]), key
+        everywhere(np.array_equal(f.x.array, cp.arrays[key]), key)
     second = increment()
     for key in first:
-        if P.mesh.comm.size == 1:
+        if comm.size == 1:
             assert np.array_equal(first[key], second[key]), key
         else:
             # from the bit-identical state asserted above, the distributed MUMPS solve
             # repeats itself only to round-off (measured 3e-17 relative on 2 ranks)
-            scale = max(np.max(np.abs(first[key])), 1e-300)
-            assert np.max(np.abs(first[key] - second[key])) <= 1e-13 * scale, key
+            scale = max(largest(np.abs(first[key])), 1e-300)
+            assert largest(np.abs(first[key] - second[key])) <= 1e-13 * scale, key
     cell.solver.destroy()
 
 
