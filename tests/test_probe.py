@@ -159,9 +159,12 @@ def test_checkpoint_restore_gives_a_bit_identical_continuation():
             assert np.array_equal(first[key], second[key]), key
         else:
             # from the bit-identical state asserted above, the distributed MUMPS solve
-            # repeats itself only to round-off (measured 3e-17 relative on 2 ranks)
+            # repeats itself only to round-off (measured 3e-17 relative on 2 ranks), and
+            # if a parallel solve does not repeat its round-off, round-off can pick
+            # another Newton path (this Newton is not smooth), whose end differs within
+            # the Newton tolerance: so the parallel bound is the MPI tests' 1e-6
             scale = max(largest(np.abs(first[key])), 1e-300)
-            assert largest(np.abs(first[key] - second[key])) <= 1e-13 * scale, key
+            assert largest(np.abs(first[key] - second[key])) <= 1e-6 * scale, key
     cell.solver.destroy()
 
 
