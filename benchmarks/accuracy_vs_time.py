@@ -243,18 +243,27 @@ def main():
 
     with ThreadPoolExecutor(args.jobs) as pool:
         list(pool.map(go, rows))
-    write(rows, cases, results, args)
+    write(rows, cases, results, args, refs)
 
 
-def write(rows, cases, results: Path, args):
+def _reference_run(results: Path, case: str) -> dict | None:
+    path = results / "reference" / case / "run.json"  # written by run_one
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def write(rows, cases, results: Path, args, refs=None):
     from compaction.compat import software_versions
 
+    refs = refs or {}
     v = software_versions()
     lines = ["# Run time against error", "",
              f"{time.strftime('%Y-%m-%d')}, {os.uname().nodename}, {os.cpu_count()} cores, load average "
              f"{os.getloadavg()[0]:.1f} at the end, {args.jobs} run(s) at a time; dolfinx {v['dolfinx']}, "
              f"PETSc {v['petsc']}. Reference: mesh {REFERENCE['mesh.size']}, increments <= "
-             f"{REFERENCE['solver.max_increment']:g}, Newton to {REFERENCE['solver.force_tolerance']:g} sigma_Y R0. "
+             f"{REFERENCE['solver.max_increment']:g}, Newton to {REFERENCE['solver.force_tolerance']:g} sigma_Y R0. " +
+             "".join(f"Reference {case}: {len(refs[case]['D'])} increments in {info['wall']:.1f} s. "
+                     for case in cases if refs.get(case) is not None
+                     and (info := _reference_run(results, case)) is not None) +
              f"Errors: largest relative error over D in [{D_RANGE[0]}, {D_RANGE[1]}] (p: window means over a/b)." +
              (f" {sum(bool(r.info.get('reused')) for r in rows)} of {len(rows)} runs reused (--reuse) from an earlier "
               "invocation, with that invocation's wall times and memory." if any(r.info.get("reused") for r in rows)

@@ -111,7 +111,7 @@ def test_cli_rejects_bad_probe_input_before_any_work(tmp_path, capsys):
 @pytest.mark.mpi
 def test_checkpoint_restore_gives_a_bit_identical_continuation():
     """Restore, re-run an increment: every array is the same bit for bit (serially; on
-    several ranks the restored state is, the re-solved one to round-off). N = 0.2 so the
+    several ranks the restored state is, the re-solved one to 1e-6, see below). N = 0.2 so the
     frozen return-map fields are part of the state; the increment is a probe-like one
     (both plates, different rates) that yields. Under MPI every check is decided on all
     ranks together (a rank's own arrays are its part of the mesh): a check that failed on
@@ -145,7 +145,7 @@ def test_checkpoint_restore_gives_a_bit_identical_continuation():
                     F=np.array(P.plate_forces()))
 
     first = increment()
-    everywhere(largest(np.abs(first["x"] - cp.geometry)) > 0, "the increment did not move the mesh")
+    assert largest(np.abs(first["x"] - cp.geometry)) > 0  # the increment did move the mesh
     assert largest(first["p"] - cp.arrays["plastic_strain"]) > 0  # ... and it yielded (somewhere)
     increment()  # wander further, so restore has something to undo
     P.restore(cp)
@@ -164,7 +164,8 @@ def test_checkpoint_restore_gives_a_bit_identical_continuation():
             # another Newton path (this Newton is not smooth), whose end differs within
             # the Newton tolerance: so the parallel bound is the MPI tests' 1e-6
             scale = max(largest(np.abs(first[key])), 1e-300)
-            assert largest(np.abs(first[key] - second[key])) <= 1e-6 * scale, key
+            worst = largest(np.abs(first[key] - second[key])) / scale
+            assert worst <= 1e-6, (key, worst)  # the value says which case a failure is
     cell.solver.destroy()
 
 
