@@ -262,6 +262,8 @@ def _probe_settings(args):
         changes["angles"] = _float_list(args.angles, "probe.angles")
     if args.tangent_fraction is not None:
         changes["tangent_fraction"] = args.tangent_fraction
+    if args.no_mirror:
+        changes["mirror"] = False
     if args.unload_fraction is not None:
         changes["unload_fraction"] = args.unload_fraction
         if args.unload_fraction > 0:
@@ -276,7 +278,8 @@ def _main_probe(args) -> int:
         from compaction.probe import probe_scene
 
         probe_scene(scene)  # the square array only
-        ranks = _group_size(args.ranks_per_probe, "--ranks-per-probe", len(settings.angles))
+        # the default (None) is the procedure's: it knows which probes are mirror images
+        ranks = None if args.ranks_per_probe is None else _group_size(args.ranks_per_probe, "--ranks-per-probe", 0)
     except SceneError as err:
         print(f"compaction: bad probe: {err}", file=sys.stderr)
         return 2
@@ -373,6 +376,9 @@ def _parser() -> argparse.ArgumentParser:
                        f"below this fraction of the elastic one, in (0, 0.2] (default {ProbeSettings.tangent_fraction})")
     probe.add_argument("--unload-fraction", type=float, help="unload to this fraction of the loaded stresses, "
                        f"in (0, 0.2] (default {ProbeSettings.unload_fraction})")
+    probe.add_argument("--no-mirror", action="store_true", help="run every probe, also those that are the "
+                       "mirror image of another (psi and 90 - psi on a hydrostatic precompact, symmetric about "
+                       "y = x; by default one of each pair runs and the other is its image)")
     probe.add_argument("--ranks-per-probe", metavar="R", help="MPI ranks per probe: the precompaction and "
                        "unloading run once (on up to 4 ranks), then groups of R ranks share out the probes; "
                        "a divisor of the number of ranks (default: 1 when there are at least as many probes "

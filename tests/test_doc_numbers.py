@@ -79,3 +79,13 @@ def test_yield_strain_changes_quoted_in_the_benchmark_readme():
     assert f"moves Sigma_m by -{abs(d085) * 100:.1f} % at D = 0.85 and -{abs(d090) * 100:.1f} % at D = 0.90" in bench
     r = rows["1e-3"]
     assert f"({r['increments']} increments, {float(r['its']):.1f} iterations each, {float(r['wall s']):.0f} s" in bench
+
+
+def test_probe_cost_quoted_in_the_readme():
+    lines = (RESULTS / "probe_cost_D0.85.md").read_text().splitlines()
+    rows = [[c.strip() for c in l.strip().strip("|").split("|")] for l in lines if l.startswith("| ")]
+    col = {row[0]: dict(zip(rows[0], row)) for row in rows[1:]}
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    this, all_, base = (col[k]["wall s"] for k in ("this code", "this code, --no-mirror", "baseline cc39dfc"))
+    assert col["this code"]["probes run"] == "9 of 17" and col["this code, --no-mirror"]["probes run"] == "17 of 17"
+    assert f"takes {this} s against {all_} s with `--no-mirror` and {base} s on cc39dfc" in readme

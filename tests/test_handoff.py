@@ -153,16 +153,42 @@ def test_state_moves_between_partitions_unchanged():
 
 def test_hydrostatic_yield_surface_is_mirror_symmetric(tmp_path):
     """On the mirrored quarter cell the precompact is exactly symmetric about y = x, so the
-    probes at psi and 90 - psi give mirror-image yield points: Sigma1(psi) = Sigma2(90 - psi)
-    to the Newton tolerance (measured 1e-10 at mesh 0.05; the gmsh quarter cell's mesh is
-    not symmetric, and its points differed by 0.3 %)."""
-    from compaction.probe import ProbeSettings, probe_yield_surface
+    probes at psi and 90 - psi are mirror images: run both (``mirror=False``), the probe at
+    90 - psi is the one at psi with the indices 1 and 2 swapped, in every column of every
+    increment, to the Newton tolerance (yield points measured 1e-10 apart at mesh 0.05;
+    the gmsh quarter cell's mesh is not symmetric, and its points differed by 0.3 %).
+    That is what lets the default (``mirror=True``) run only one of each pair: its
+    images must be these computed probes, and its file must say which they are."""
+    from compaction.probe import ProbeSettings, probe_yield_surface, read_yield_surface
+    from compaction.probe.procedure import mirrored_probe
 
-    settings = ProbeSettings(angles=(-60.0, 0.0, 30.0, 60.0, 90.0, 150.0))
-    r = probe_yield_surface(_given_scene(), tmp_path, settings, MPI.COMM_SELF)
-    assert r.complete
-    by = {p.psi: p.yield_point for p in r.probes}
+    angles = (-60.0, 0.0, 30.0, 60.0, 90.0, 150.0)
+    both = probe_yield_surface(_given_scene(), tmp_path / "both", ProbeSettings(angles=angles, mirror=False),
+                               MPI.COMM_SELF)
+    assert both.complete and all(p.mirror_of is None for p in both.probes)
+    run = {p.psi: p for p in both.probes}
     for psi in (-60.0, 0.0, 30.0):
-        a, b = by[psi], by[90.0 - psi]
+        a, b = run[psi].yield_point, run[90.0 - psi].yield_point
         assert abs(a.Sigma1 - b.Sigma2) < 1e-7 and abs(a.Sigma2 - b.Sigma1) < 1e-7, psi
         assert a.t == b.t
+        image = mirrored_probe(run[psi], 90.0 - psi)
+        assert image.history.keys() == run[90.0 - psi].history.keys()
+        for col, v in image.history.items():
+            w = run[90.0 - psi].history[col]
+            if col in ("newton_iterations", "cutbacks"):
+                continue  # round-off may change a count by one; the path (t) is checked
+            err = np.nanmax(np.abs(v - w)) if len(v) else 0.0
+            assert v.shape == w.shape and err < 1e-7 * max(1.0, np.nanmax(np.abs(w))), (psi, col, err)
+
+    mirrored = probe_yield_surface(_given_scene(), tmp_path / "mirrored", ProbeSettings(angles=angles), MPI.COMM_SELF)
+    assert mirrored.complete
+    assert [p.psi for p in mirrored.probes] == list(angles)
+    for p in mirrored.probes:
+        assert p.mirror_of == (90.0 - p.psi if p.psi > 45 else None), p.psi
+        y, ref = p.yield_point, run[p.psi].yield_point
+        assert abs(y.Sigma1 - ref.Sigma1) < 1e-7 and abs(y.Sigma2 - ref.Sigma2) < 1e-7 and y.t == ref.t, p.psi
+    data = read_yield_surface(mirrored.path)
+    assert sorted(data["probes"]) == sorted(angles)  # the images are in the file too
+    pts = data["yield_points"]
+    assert np.array_equal(np.nan_to_num(pts["mirror_of"], nan=-1.0), [-1, -1, -1, 30, 0, -60])
+    assert np.allclose(pts["Sigma1"], [run[psi].yield_point.Sigma1 for psi in angles], atol=1e-7, rtol=0)

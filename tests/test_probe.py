@@ -89,6 +89,20 @@ def test_vertex_measures_tell_a_corner_from_a_smooth_surface():
     assert convexity_defect(-dented[:, 0], -dented[:, 1]) > 0.4
 
 
+def test_mirror_pairs_run_once_from_the_angle_below_45():
+    from compaction.probe.settings import mirror_sources, settings_with
+    from compaction.scene import SceneError
+
+    # the default angles: 8 pairs psi <-> 90 - psi and 45, its own image
+    images = mirror_sources(ProbeSettings().angles)
+    assert images == {150.0: -60.0, 110.0: -20.0, 105.0: -15.0, 100.0: -10.0, 90.0: 0.0, 75.0: 15.0,
+                      60.0: 30.0, 50.0: 40.0}
+    assert mirror_sources((10.0, 45.0, 70.0, 100.0)) == {}  # no angle has its image asked for
+    assert mirror_sources((67.5, 22.5, 37.5)) == {67.5: 22.5}  # in any order
+    with pytest.raises(SceneError, match="probe.mirror"):
+        settings_with(mirror="yes")
+
+
 def test_cli_rejects_bad_probe_input_before_any_work(tmp_path, capsys):
     from compaction.cli import main
 

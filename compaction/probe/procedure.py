@@ -31,7 +31,11 @@ Eqs. 2-6), step by step (``probe_yield_surface`` does them all):
    lateral stress Sigma1 locked in.
 3. The unloaded state is checkpointed (``IncrementalProblem.checkpoint``) and every probe
    starts from it by ``restore``; the precompaction runs once (under MPI with several
-   groups of ranks, once for all of them: ``model.handoff``).
+   groups of ranks, once for all of them: ``model.handoff``). A hydrostatic precompact is symmetric
+   about y = x, so the probe at 90 - psi is the mirror image of the probe at psi (indices
+   1 and 2 swapped: ``settings.mirror_sources``, ``mirrored_probe``); of each such pair
+   only the probe below 45 deg runs (``ProbeSettings.mirror``; the default angles are 8
+   pairs and 45 deg, so 9 of 17 probes run).
 4. ``reload``: from the unloaded plate positions b_u the plates follow the proportional
    strain path dE1 = dE2 tan(psi), E_i - E_iu = -t (sin psi, cos psi), t >= 0. For
    0 <= psi <= 90 both plates advance (or one stands still); for psi < 0 plate 1
@@ -72,7 +76,7 @@ from compaction.compat import MPI, software_versions
 from compaction.faults import check_writable_on
 from compaction.model.handoff import hand_over, localise, mirrored_across_diagonal
 from compaction.probe.criterion import YieldPoint, limit_yield, tangents
-from compaction.probe.settings import ProbeSettings, probe_scene, validate_settings
+from compaction.probe.settings import ProbeSettings, mirror_sources, probe_scene, validate_settings
 from compaction.probe.store import SurfaceStore, points_table
 from compaction.scene import Scene, scene_to_toml, validate, with_changes
 from compaction.simulation import UnitCell, advance, step_control
@@ -251,6 +255,7 @@ class ProbeResult:
     increments: int
     newton_iterations: int
     wall_time: float
+    mirror_of: float | None = None  # the probe this one is the mirror image of (not run itself)
 
     @property
     def contact_open(self) -> tuple[bool, bool]:
@@ -317,6 +322,27 @@ def reload(cell: UnitCell, start, b_unloaded, psi: float, settings: ProbeSetting
                        elastic_tangent=float(np.nanmax(k)) if len(k) else float("nan"),
                        increments=len(rows) - 1, newton_iterations=state["its"],
                        wall_time=time.perf_counter() - t0)
+
+
+def _swapped(name: str) -> str:
+    """The column of the other index: Sigma1 <-> Sigma2, a1_nodes <-> a2_nodes, E1 <-> E2."""
+    return name.translate(str.maketrans("12", "21"))
+
+
+def mirrored_probe(p: ProbeResult, psi: float) -> ProbeResult:
+    """The probe at ``psi`` = 90 - p.psi on a precompact symmetric about y = x, as the
+    mirror image of ``p`` (``settings.mirror_sources``): every pair of columns with
+    indices 1 and 2 swapped (Sigma1 <-> Sigma2, E1 <-> E2, b, F, a, p), the rest (t, D,
+    Sigma_m, the tangent, the Newton counts) as they are. It takes no time of its own."""
+    if abs(psi - (90.0 - p.psi)) > 1e-9:
+        raise ValueError(f"psi = {psi} is not the mirror image of psi = {p.psi}")
+    hist = {(_swapped(c) if _swapped(c) in p.history else c): v for c, v in p.history.items()}
+
+    def swap(y):
+        return None if y is None else YieldPoint(y.Sigma2, y.Sigma1, y.t, y.index)
+
+    return ProbeResult(psi, p.status, p.reason, hist, swap(p.yield_point), swap(p.low), swap(p.high),
+                       p.elastic_tangent, p.increments, p.newton_iterations, 0.0, mirror_of=p.psi)
 
 
 def _failed_probe(psi: float, reason: str) -> ProbeResult:
@@ -399,7 +425,9 @@ def probe_yield_surface(scene: Scene, out: str | Path, settings: ProbeSettings =
     ``model.handoff``: by original cell index, so it fits the group's own partition of the
     same mesh), and each group builds its own cell and restores that state. On the
     hydrostatic path the precompaction runs on the eighth cell and the probes on the
-    mirrored quarter cell (``mesh.mirrored_quarter_cell``), serially too. The groups then
+    mirrored quarter cell (``mesh.mirrored_quarter_cell``), serially too, and the probes
+    that are mirror images of others (``settings.mirror_sources``) are not run but made
+    from their sources (``mirrored_probe``) and written beside them. The groups then
     take the probes from a shared list (``workshare.Board``, longest expected first:
     ``probe_order``), each as soon as it is free. Rank 0 writes the file: the
     precompaction, the unloading and its own probes as they finish, the other groups'
@@ -412,7 +440,11 @@ def probe_yield_surface(scene: Scene, out: str | Path, settings: ProbeSettings =
     eighth = on_eighth_cell(scene)  # of the scene as given (probe_scene makes it the quarter's)
     scene = probe_scene(validate(scene))
     settings = validate_settings(settings)
-    r = workshare.default_group_size(comm.size, len(settings.angles)) if ranks_per_probe is None else ranks_per_probe
+    # a hydrostatic precompact is symmetric about y = x: the probe at 90 - psi is the mirror
+    # image of the one at psi (``mirror_sources``), so only one of each pair runs
+    images = mirror_sources(settings.angles) if (eighth and settings.mirror) else {}
+    runs = [psi for psi in settings.angles if psi not in images]
+    r = workshare.default_group_size(comm.size, len(runs)) if ranks_per_probe is None else ranks_per_probe
     workshare.check_group_size(r, comm.size, "--ranks-per-probe")
     say = (lambda msg: log(msg)) if (log is not None and comm.rank == 0) else (lambda msg: None)
     out = Path(out)
@@ -425,7 +457,11 @@ def probe_yield_surface(scene: Scene, out: str | Path, settings: ProbeSettings =
     layout = workshare.split(comm, r)
     names = [group_name(psi) for psi in settings.angles]
     angle = dict(zip(names, settings.angles))
-    board = workshare.Board.create(comm, out, [group_name(psi) for psi in probe_order(settings.angles)], clean=True)
+    board = workshare.Board.create(comm, out, [group_name(psi) for psi in probe_order(runs)], clean=True)
+    image_of = {source: image for image, source in images.items()}
+
+    def with_image(p: ProbeResult) -> list[ProbeResult]:
+        return [p] + ([mirrored_probe(p, image_of[p.psi])] if p.psi in image_of else [])
     # the probes' cell is a new one when the precompaction ran on the eighth cell or on
     # other ranks than a group's: the state is handed over (``quarter_cell``)
     handed = layout.count > 1 or eighth
@@ -493,19 +529,27 @@ def probe_yield_surface(scene: Scene, out: str | Path, settings: ProbeSettings =
                     mine[name] = p
                     board.finish(name, _probe_note(p, layout.index, layout.count))
                 if comm.rank == 0:
-                    store.probe(p)  # as it goes: an interrupted job keeps rank 0's probes
+                    for q in with_image(p):  # as it goes: an interrupted job keeps rank 0's probes
+                        store.probe(q)
                     show_others()
             workshare.idle_barrier(comm, poll=show_others if comm.rank == 0 else None)
             if comm.rank == 0:
                 show_others()
             probes = workshare.gather_records(layout, mine)
+            for image, source in images.items():
+                probes[group_name(image)] = mirrored_probe(probes[group_name(source)], image)
             result.probes = [probes[name] for name in names]
             if comm.rank == 0:
                 for name in names:
-                    if name not in mine:
-                        store.probe(probes[name])
-                    if name not in shown:  # the board lagged (a shared filesystem's cache)
+                    psi = angle[name]
+                    if name not in mine and psi not in images:
+                        for q in with_image(probes[name]):
+                            store.probe(q)
+                    if name not in shown and psi not in images:  # the board lagged (a shared filesystem's cache)
                         say(_probe_line(_probe_note(probes[name], -1, layout.count)))
+                if images:
+                    say(f"{len(images)} probes are mirror images, not run: "
+                        + ", ".join(f"psi = {psi:g} of {images[psi]:g}" for psi in settings.angles if psi in images))
     finally:
         if cell is not None:
             cell.destroy()  # collective, in the same order on every rank of its communicator

@@ -34,6 +34,7 @@ class ProbeSettings:
     max_increment: float = 2e-5  # resolution of the yield point: k_y * 2e-5 ~ 1e-3 sigma_Y
     extra_strain: float = 1e-4  # keep going this far past the point of tangent_fraction / 2
     max_strain: float = 0.02  # a probe that has not yielded by t = this failed
+    mirror: bool = True  # on a precompact symmetric about y = x, take psi > 45 as the image of 90 - psi
 
     def __post_init__(self):
         object.__setattr__(self, "angles", tuple(float(a) for a in self.angles))
@@ -60,7 +61,22 @@ def validate_settings(s: ProbeSettings) -> ProbeSettings:
           (s.initial_increment, s.max_increment), "0 < initial_increment <= max_increment <= 1e-3")
     check(s.extra_strain >= 0, "extra_strain", s.extra_strain, ">= 0")
     check(s.max_increment < s.max_strain <= 0.2, "max_strain", s.max_strain, "(max_increment, 0.2]")
+    check(isinstance(s.mirror, bool), "mirror", s.mirror, "true or false")
     return s
+
+
+def mirror_sources(angles) -> dict[float, float]:
+    """{image: source} for the probes a precompact symmetric about y = x gives for free.
+
+    On such a precompact (the hydrostatic path, probed on the mirrored quarter cell) the
+    strain path dE1 = dE2 tan(psi) seen in the mirror y <-> x is dE2 = dE1 tan(psi), i.e.
+    the path of 90 - psi: E_i - E_iu = -t (sin psi, cos psi) becomes -t (cos psi, sin psi)
+    = -t (sin(90 - psi), cos(90 - psi)). So the probe at 90 - psi is the probe at psi with
+    the indices 1 and 2 swapped, increment by increment (``procedure.mirrored_probe``).
+    Each pair with both angles asked for is run once, from its angle below 45 deg (45 is
+    its own image)."""
+    asked = {round(a, 9): a for a in angles}
+    return {asked[round(90.0 - a, 9)]: a for a in angles if a < 45.0 and round(90.0 - a, 9) in asked}
 
 
 def probe_scene(scene: Scene) -> Scene:

@@ -7,7 +7,9 @@ to ``yield_surface.h5`` when the precompaction and the unloading succeeded, or k
 
     /precompact              the loading history, one row per increment
     /unload                  loaded and unloaded plate positions and stresses, secant stiffness
-    /probes/psi=+045.000     each probe's history (row 0: the unloaded state) and its result
+    /probes/psi=+045.000     each probe's history (row 0: the unloaded state) and its result;
+                             attribute mirror_of: the probe it is the mirror image of, or nan
+                             (run itself; ``procedure.mirrored_probe``)
     /yield_points            one row per probe (``POINT_COLUMNS``), as in yield_points.csv
 """
 
@@ -24,7 +26,7 @@ from compaction.observers.history import ResultFile, write_csv
 STEM = "yield_surface"
 POINT_COLUMNS = ("psi", "done", "Sigma1", "Sigma2", "t_yield", "Sigma1_low", "Sigma2_low",
                  "Sigma1_high", "Sigma2_high", "sensitivity", "contact1_open",
-                 "contact2_open", "elastic_tangent", "increments", "wall_time")
+                 "contact2_open", "elastic_tangent", "increments", "wall_time", "mirror_of")
 
 
 def group_name(psi: float) -> str:
@@ -58,6 +60,7 @@ def points_table(probes) -> dict[str, np.ndarray]:
         cols["elastic_tangent"].append(p.elastic_tangent)
         cols["increments"].append(float(p.increments))
         cols["wall_time"].append(p.wall_time)
+        cols["mirror_of"].append(math.nan if p.mirror_of is None else p.mirror_of)
     return {k: np.array(v, dtype=float) for k, v in cols.items()}
 
 
@@ -85,7 +88,8 @@ class SurfaceStore:
             "psi": p.psi, "status": p.status, "reason": p.reason or "",
             "yield_Sigma1": y.Sigma1 if y else math.nan, "yield_Sigma2": y.Sigma2 if y else math.nan,
             "yield_index": y.index if y else -1, "elastic_tangent": p.elastic_tangent,
-            "sensitivity": p.sensitivity, "wall_time": p.wall_time})
+            "sensitivity": p.sensitivity, "wall_time": p.wall_time,
+            "mirror_of": math.nan if p.mirror_of is None else p.mirror_of})
 
     def finish(self, result) -> Path:
         """The yield points, the outcome, the rename (and the CSV of a complete job)."""
