@@ -280,17 +280,22 @@ def test_vertex_at_the_loading_point_of_a_hydrostatic_precompact(surface):
 def test_a_probe_that_does_not_yield_is_recorded_and_the_others_go_on(tmp_path):
     # psi = -80: plate 1 retracts fast, plate 2 advances at cos 80 = 0.17 of the probe
     # strain, which needs t ~ 1e-3 to yield; max_strain 4e-4 stops it, while psi = 45
-    # yields at t ~ 1.2e-4 and is done 1e-4 (extra_strain) later
-    r = probe_yield_surface(scene(0.79), tmp_path, ProbeSettings(angles=(-80.0, 45.0), max_strain=4e-4))
+    # yields at t ~ 1.2e-4 and is done 1e-4 (extra_strain) later; psi = 170 is the mirror
+    # image of -80 (not run): failed too, and saying whose failure it is
+    r = probe_yield_surface(scene(0.79), tmp_path, ProbeSettings(angles=(-80.0, 45.0, 170.0), max_strain=4e-4))
     assert r.failure is None and not r.complete
-    bad, good = r.probes
+    bad, good, image = r.probes
     assert bad.status == "failed" and "no limit yield" in bad.reason and good.status == "done"
+    assert image.status == "failed" and image.mirror_of == -80.0 and "no limit yield" in image.reason
+    assert "psi = -80, whose mirror image this is" in image.reason
     assert r.path.name == "yield_surface.h5"
     data = read_yield_surface(r.path)
     assert not data["attrs"]["complete"] and "-80" in data["attrs"]["failed_probes"]
+    assert "170" in data["attrs"]["failed_probes"]
     assert data["probes"][-80.0]["attrs"]["status"] == "failed"
+    assert data["probes"][170.0]["attrs"]["status"] == "failed"
     t = r.points()
-    assert t["done"].tolist() == [0.0, 1.0] and np.isnan(t["Sigma2"][0]) and np.isfinite(t["Sigma2"][1])
+    assert t["done"].tolist() == [0.0, 1.0, 0.0] and np.isnan(t["Sigma2"][0]) and np.isfinite(t["Sigma2"][1])
 
 
 @pytest.mark.mpi

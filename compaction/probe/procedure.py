@@ -31,11 +31,11 @@ Eqs. 2-6), step by step (``probe_yield_surface`` does them all):
    lateral stress Sigma1 locked in.
 3. The unloaded state is checkpointed (``IncrementalProblem.checkpoint``) and every probe
    starts from it by ``restore``; the precompaction runs once (under MPI with several
-   groups of ranks, once for all of them: ``model.handoff``). A hydrostatic precompact is symmetric
-   about y = x, so the probe at 90 - psi is the mirror image of the probe at psi (indices
-   1 and 2 swapped: ``settings.mirror_sources``, ``mirrored_probe``); of each such pair
-   only the probe below 45 deg runs (``ProbeSettings.mirror``; the default angles are 8
-   pairs and 45 deg, so 9 of 17 probes run).
+   groups of ranks, once for all of them: ``model.handoff``). A hydrostatic precompact
+   is symmetric about y = x, so the probe at 90 - psi is the mirror image of the probe
+   at psi (indices 1 and 2 swapped: ``settings.mirror_sources``, ``mirrored_probe``); of
+   each such pair only the probe below 45 deg runs (``ProbeSettings.mirror``; the
+   default angles are 8 pairs and 45 deg, so 9 of 17 probes run).
 4. ``reload``: from the unloaded plate positions b_u the plates follow the proportional
    strain path dE1 = dE2 tan(psi), E_i - E_iu = -t (sin psi, cos psi), t >= 0. For
    0 <= psi <= 90 both plates advance (or one stands still); for psi < 0 plate 1
@@ -341,7 +341,8 @@ def mirrored_probe(p: ProbeResult, psi: float) -> ProbeResult:
     def swap(y):
         return None if y is None else YieldPoint(y.Sigma2, y.Sigma1, y.t, y.index)
 
-    return ProbeResult(psi, p.status, p.reason, hist, swap(p.yield_point), swap(p.low), swap(p.high),
+    reason = f"{p.reason} (as the probe at psi = {p.psi:g}, whose mirror image this is)" if p.reason else p.reason
+    return ProbeResult(psi, p.status, reason, hist, swap(p.yield_point), swap(p.low), swap(p.high),
                        p.elastic_tangent, p.increments, p.newton_iterations, 0.0, mirror_of=p.psi)
 
 
