@@ -40,12 +40,16 @@ def _solved_increment():
 
 
 def test_line_searches_converge_to_the_same_state():
-    """One increment (1e-4 in the path parameter, from the converged state at D = 0.79,
+    """One increment (5e-5 in the path parameter, from the converged state at D = 0.79,
     plastic zone under the contact) solved with bt (the default), l2 and cp from the same
     state (each cell compacted there with the default bt, then given the scene's
     solver.linesearch for the increment): the same du, to what the stopping test leaves: (converged residual, <= atol =
     solver.force_tolerance sigma_Y R0) / stiffness. Measured with atol = 1e-5: 3.7e-10
-    against the 1e-8 allowed (max |du| 7e-5)."""
+    against the 1e-8 allowed (max |du| 7e-5, for the 1e-4 step it had then). Why 5e-5:
+    on Debian 13's PETSc 3.22.5 (chroot made 2026-12-22) the l2 line search stalls at a
+    step of 1e-4 (DIVERGED_DTOL after the residual levels off at 4e-2) and converges at
+    8e-5, 7e-5 and 5e-5; PETSc 3.25 (pip) converges at both. The test is about the
+    callback giving every line search the same answer, not about how far l2 can step."""
     reference, path, t_end = _cell()
     checkpoint = reference.problem.checkpoint()
     reference.destroy()
@@ -53,7 +57,7 @@ def test_line_searches_converge_to_the_same_state():
     for linesearch in ("bt", "l2", "cp"):
         cell = UnitCell(with_changes(reference.scene, solver={"linesearch": linesearch}))
         cell.problem.restore(checkpoint)  # the same mesh and state, the solver of the scene
-        cell.move_plates(path, t_end + 1e-4)
+        cell.move_plates(path, t_end + 5e-5)
         result = cell.solver.solve()
         assert result.converged, (linesearch, result.reason_name, result.residual_norms)
         states[linesearch] = cell.problem.du.x.array.copy()
