@@ -155,8 +155,10 @@ def test_hydrostatic_yield_surface_is_mirror_symmetric(tmp_path):
     """On the mirrored quarter cell the precompact is exactly symmetric about y = x, so the
     probes at psi and 90 - psi are mirror images: run both (``mirror=False``), the probe at
     90 - psi is the one at psi with the indices 1 and 2 swapped, in every column of every
-    increment, to the Newton tolerance (yield points measured 1e-10 apart at mesh 0.05;
-    the gmsh quarter cell's mesh is not symmetric, and its points differed by 0.3 %).
+    increment, to the Newton tolerance: 1e-7 of the column's scale allowed, 1.0e-9 measured
+    here (mesh 0.1, the worst column being the tangent, a difference quotient over steps of
+    2e-5; the Newton counts were equal too). Yield points measured 1e-10 apart at mesh 0.05;
+    the gmsh quarter cell's mesh is not symmetric, and its points differed by 0.3 %.
     That is what lets the default (``mirror=True``) run only one of each pair: its
     images must be these computed probes, and its file must say which they are."""
     from compaction.probe import ProbeSettings, probe_yield_surface, read_yield_surface
@@ -176,7 +178,7 @@ def test_hydrostatic_yield_surface_is_mirror_symmetric(tmp_path):
         for col, v in image.history.items():
             w = run[90.0 - psi].history[col]
             if col in ("newton_iterations", "cutbacks"):
-                continue  # round-off may change a count by one; the path (t) is checked
+                continue  # equal as measured, but round-off may change a count by one; t is checked
             err = np.nanmax(np.abs(v - w)) if len(v) else 0.0
             assert v.shape == w.shape and err < 1e-7 * max(1.0, np.nanmax(np.abs(w))), (psi, col, err)
 

@@ -44,8 +44,9 @@ def test_line_searches_converge_to_the_same_state():
     plastic zone under the contact) solved with bt (the default), l2 and cp from the same
     state (each cell compacted there with the default bt, then given the scene's
     solver.linesearch for the increment): the same du, to what the stopping test leaves: (converged residual, <= atol =
-    solver.force_tolerance sigma_Y R0) / stiffness. Measured with atol = 1e-5: 3.7e-10
-    against the 1e-8 allowed (max |du| 7e-5, for the 1e-4 step it had then). Why 5e-5:
+    solver.force_tolerance sigma_Y R0) / stiffness. Measured at atol = 1e-8 (2026-12-22):
+    l2 7.5e-14 and cp 6.8e-17 from bt on PETSc 3.25, 7.6e-14 and 1.3e-16 on 3.22.5,
+    against the 1e-11 allowed (max |du| 3.5e-5; 8 and 9 Newton iterations each). Why 5e-5:
     on Debian 13's PETSc 3.22.5 (chroot made 2026-12-22) the l2 line search stalls at a
     step of 1e-4 (DIVERGED_DTOL after the residual levels off at 4e-2) and converges at
     8e-5, 7e-5 and 5e-5; PETSc 3.25 (pip) converges at both. The test is about the
