@@ -1,7 +1,11 @@
 """General strain paths and hardening (Secs. 5 and 7, Figs. 14, 16, 19).
 
-Closed-die (psi = 0) and hydrostatic (psi = 45 deg) compaction to D = 0.95 for N = 0 and
-N = 0.3 on the default mesh, compared with each other as the paper does.
+Closed-die (psi = 0) and hydrostatic (psi = 45 deg) compaction for N = 0 and N = 0.3 on
+the default mesh, compared with each other as the paper does. The runs stop at D = 0.91,
+just past the last window the tests read (0.90 + 0.004): from 0.91 to 0.95 the contacts
+interact and the increments are small, which would be about 40 % more Newton work for no
+assertion. (The hydrostatic N = 0 run is the default scene, shared with the other
+validation tests, to D = 0.98.)
 """
 
 import math
@@ -13,7 +17,7 @@ from fe_helpers import DEFAULT_TO_098
 
 pytestmark = pytest.mark.slow
 
-TARGET = 0.95
+TARGET = 0.91
 
 
 def _run(compacted, path, N):
