@@ -55,9 +55,10 @@ Eqs. 2-6), step by step (``probe_yield_surface`` does them all):
    magnitude at limit yield (measured at D = 0.80: about 4000 sigma_Y elastic, 1 to 40
    sigma_Y after yield, the latter from geometric hardening as the probe keeps
    densifying), so any fraction between about 0.01 and 0.05 picks the same knee. Each
-   probe runs past the point for half the fraction (plus ``extra_strain``), so the
-   points for half and twice the fraction come from the same run and their spread is
-   recorded as the sensitivity of the surface to this choice.
+   probe runs to the point for half the fraction, so the points for half and twice the
+   fraction come from the same run and their spread is recorded as the sensitivity of
+   the surface to this choice. It stops there: ``extra_strain`` (default 0) lets it go
+   further, for the flow past yield, which the points do not need.
 
 Output (``store.SurfaceStore``): ``yield_surface.h5`` and ``yield_points.csv``. A probe
 whose solve fails is recorded as failed with its reason and the others go on.
@@ -283,8 +284,8 @@ def _probe_row(cell: UnitCell, path: StrainPath, t: float, iterations: int, cutb
 def reload(cell: UnitCell, start, b_unloaded, psi: float, settings: ProbeSettings = ProbeSettings()) -> ProbeResult:
     """Restore ``start`` and reload along dE1 = dE2 tan(psi) until limit yield (Sec. 4.3).
 
-    The probe goes on past the point of tangent_fraction / 2 by ``extra_strain`` (so the
-    points of half and twice the fraction are known) or fails at t = max_strain.
+    The probe goes on to the point of tangent_fraction / 2 (so the points of half and twice
+    the fraction are known), and past it by ``extra_strain``, or fails at t = max_strain.
     """
     t0 = time.perf_counter()
     cell.problem.restore(start)

@@ -32,7 +32,7 @@ class ProbeSettings:
     unload_max_trials: int = 25
     initial_increment: float = 5e-6  # probe strain t per increment (log strain)
     max_increment: float = 2e-5  # resolution of the yield point: k_y * 2e-5 ~ 1e-3 sigma_Y
-    extra_strain: float = 1e-4  # keep going this far past the point of tangent_fraction / 2
+    extra_strain: float = 0.0  # go on this far past the point of tangent_fraction / 2 (the points need none)
     max_strain: float = 0.02  # a probe that has not yielded by t = this failed
     mirror: bool = True  # on a precompact symmetric about y = x, take psi > 45 as the image of 90 - psi
 
