@@ -2,13 +2,16 @@
 
     .venv/bin/python benchmarks/probe_cost.py                        # -> results/probe_cost_D0.85.md
     .venv/bin/python benchmarks/probe_cost.py --rounds 2 --baseline cc39dfc
+    .venv/bin/python benchmarks/probe_cost.py --previous cf63ce7     # also an earlier main: a change's before/after
 
 The speed issue's yield-surface criterion, measured: the hydrostatic Stage I surface of
 the default scene's precompact at D = 0.85 (17 default angles), each variant a whole
 process, run in turn (this code, this code with ``--no-mirror``, the baseline commit in
-a git worktree; ``--rounds`` times), so that the ratios are taken within a round. For each
-run it records the wall time, and from the run's yield_surface.h5 where the time went
-(precompaction, unloading, the probes that ran) and how many probes ran; it also gives
+a git worktree; ``--rounds`` times), so that the ratios are taken within a round;
+``--previous COMMIT`` adds that commit as one more variant (before and after a change). For
+each run it records the wall time, and from the run's yield_surface.h5 where the time went
+(precompaction, unloading, the probes that ran), how many probes ran and their Newton
+iterations (deterministic, unlike the times); it also gives
 the largest difference of each variant's yield points from the baseline's, over the
 loading stress |Sigma_L|. Writes benchmarks/results/probe_cost_D<D>.md atomically and
 prints it. Run it alone on the machine: the table records the load average around each run.
@@ -60,6 +63,7 @@ def stages(out: Path) -> dict:
         ran = [g for g in probes if not np.isfinite(g.attrs.get("mirror_of", np.nan))]
         return {"precompact": float(h5["precompact"].attrs["wall_time"]), "unload": float(h5["unload"].attrs["wall_time"]),
                 "probes_wall": sum(float(g.attrs["wall_time"]) for g in ran), "probes": len(probes), "ran": len(ran),
+                "probes_its": int(sum(g["newton_iterations"][...].sum() for g in ran)),
                 "points": {float(g.attrs["psi"]): (float(g.attrs["yield_Sigma1"]), float(g.attrs["yield_Sigma2"]))
                            for g in probes},
                 "scale": float(np.hypot(*h5["unload"]["Sigma_loaded"][...]))}
@@ -78,6 +82,7 @@ def main(argv=None) -> int:
     ap.add_argument("--D", type=float, default=0.85, help="precompaction density (default 0.85)")
     ap.add_argument("--baseline", default="cc39dfc", help="commit of the baseline ('' for none)")
     ap.add_argument("--rounds", type=int, default=1, help="rounds of the variants in turn (default 1)")
+    ap.add_argument("--previous", default="", help="an earlier commit to run as one more variant (default none)")
     ap.add_argument("--work", default=None, help="directory for the runs (default: a temporary one)")
     ap.add_argument("--out", default=None, help="table (default benchmarks/results/probe_cost_D<D>.md)")
     args = ap.parse_args(argv)
@@ -85,6 +90,8 @@ def main(argv=None) -> int:
     work.mkdir(parents=True, exist_ok=True)
     common = ["--D", str(args.D)]
     variants = {"this code": (ROOT, common), "this code, --no-mirror": (ROOT, common + ["--no-mirror"])}
+    if args.previous:
+        variants[f"previous {args.previous}"] = (worktree(args.previous), common)
     if args.baseline:
         variants[f"baseline {args.baseline}"] = (worktree(args.baseline), common)
     runs = {name: [] for name in variants}
@@ -108,8 +115,8 @@ def main(argv=None) -> int:
              "yield_surface.h5. Yield points: the largest distance from the "
              f"{'baseline' if base else 'no-mirror run'}'s, over the magnitude of Sigma_L.", "",
              "| variant | wall s | ratio | precompaction s | unloading s | probes run | probes' wall s | "
-             "load before -> after | yield points from reference | exit |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "probes' Newton iterations | load before -> after | yield points from reference | exit |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for name, rs in runs.items():
         wall = statistics.median(r["wall"] for r in rs)
         refs = base if base else runs["this code, --no-mirror"]
@@ -117,7 +124,7 @@ def main(argv=None) -> int:
         r = rs[0]
         stage = (f"{statistics.median(x['precompact'] for x in rs):.1f} | {statistics.median(x['unload'] for x in rs):.1f}"
                  f" | {r['ran']} of {r['probes']} | {statistics.median(x['probes_wall'] for x in rs):.1f}"
-                 if "precompact" in r else "- | - | - | -")
+                 f" | {r['probes_its']}" if "precompact" in r else "- | - | - | - | -")
         loads = ", ".join(f"{x['load'][0]:.1f} -> {x['load'][1]:.1f}" for x in rs)
         lines.append(f"| {name} | {wall:.1f} | {ratio:.2f} | {stage} | {loads} | {difference(r, ref):.1e} | "
                      f"{', '.join(str(x['rc']) for x in rs)} |")
