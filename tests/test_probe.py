@@ -280,8 +280,8 @@ def test_a_probe_stops_at_the_point_of_half_the_fraction_and_loses_no_point(tmp_
     """A probe ends at the increment that gives the point of tangent_fraction / 2
     (extra_strain = 0, the default): every point is found by then, so running on past it
     (extra_strain = 1e-4, the default until 2026-12-22) changes none of them. Measured:
-    the same points to the last bit, in 5-26 % fewer Newton iterations per probe (hydrostatic
-    D = 0.85, mesh 0.05, the default angles: 935 against 1046 in all)."""
+    the same points to the last bit, in 5-26 % fewer Newton iterations per probe
+    (hydrostatic D = 0.85, mesh 0.05, the default angles: 935 against 1046 in all)."""
     settings = ProbeSettings(angles=(0.0, 45.0))
     stop = probe_yield_surface(scene(), tmp_path / "stop", settings)
     on = probe_yield_surface(scene(), tmp_path / "on", ProbeSettings(angles=(0.0, 45.0), extra_strain=1e-4))

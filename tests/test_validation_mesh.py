@@ -11,9 +11,10 @@ The refinement is not recomputed here: it is the committed reference of
 benchmarks/accuracy_vs_time.py (benchmarks/results/reference/hydrostatic-N0/: the 0.0125
 mesh to D = 0.95 with increments <= 2.5e-4 and Newton to 1e-9 sigma_Y R0, 2217 s of one
 core), which `accuracy_vs_time.py --cases hydrostatic-N0` remakes when its scene changes.
-Recomputing the 0.0125 mesh at the default increments was 40 % of the test suite's
-serial work. The rung is then finer in the increments too; so much the better for a
-convergence check, and its scene is checked to be the default's with the mesh halved.
+Recomputing the 0.0125 mesh at the default increments made this the longest test of the
+suite (1359 s of one worker in a `.ci/run` of b1830c2 on 2026-12-22, whose serial leg
+took 2799 s on two). The rung is now finer in the increments too, so much the better for
+a convergence check; its scene is checked to be the default's with the mesh halved.
 """
 
 import tomllib

@@ -2,10 +2,11 @@
 
 Closed-die (psi = 0) and hydrostatic (psi = 45 deg) compaction for N = 0 and N = 0.3 on
 the default mesh, compared with each other as the paper does. The runs stop at D = 0.91,
-just past the last window the tests read (0.90 + 0.004): from 0.91 to 0.95 the contacts
-interact and the increments are small, which would be about 40 % more Newton work for no
-assertion. (The hydrostatic N = 0 run is the default scene, shared with the other
-validation tests, to D = 0.98.)
+just past the last window the tests read (0.90 + 0.004); to D = 0.95, as they did until
+2026-12-22, they cost 20-23 % more for no assertion (measured, one core: the closed-die
+N = 0 run 198.5 against 161.1 s; closed-die and hydrostatic N = 0.3 114.8 against 95.3 s).
+(The hydrostatic N = 0 run is the default scene, shared with the other validation tests,
+to D = 0.98.)
 """
 
 import math
