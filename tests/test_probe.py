@@ -289,6 +289,8 @@ def test_a_probe_stops_at_the_point_of_half_the_fraction_and_loses_no_point(tmp_
         assert a.status == b.status == "done"
         assert a.low.index == len(a.history["t"]) - 1, (a.psi, a.low.index, len(a.history["t"]))
         assert b.history["t"][-1] >= b.low.t + 1e-4 - 1e-12 and len(b.history["t"]) > len(a.history["t"])
+        # the two runs take the same increments up to the stop, so the points are the same
+        # rows (measured bit-identical); 1e-12 only allows for a change of summation order
         for p, q in ((a.yield_point, b.yield_point), (a.low, b.low), (a.high, b.high)):
             assert (p.index, p.t) == (q.index, q.t)
             assert np.allclose((p.Sigma1, p.Sigma2), (q.Sigma1, q.Sigma2), rtol=1e-12, atol=0), (a.psi, p, q)

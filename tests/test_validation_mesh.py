@@ -18,7 +18,7 @@ a convergence check; its scene is checked to be the default's with the mesh halv
 """
 
 import tomllib
-from dataclasses import replace
+from dataclasses import fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -47,10 +47,14 @@ def finer():
     as the default's), so that a changed default cannot be compared with a stale rung."""
     h = read_history(REFERENCE)
     ref, default = scene_from_dict(tomllib.loads(str(h["attrs"]["scene"]))), Scene()
-    assert ref.mesh == replace(default.mesh, size=default.mesh.size / 2), ref.mesh
-    assert (ref.material, ref.contact) == (default.material, default.contact)
-    assert ref.path.name == default.path.name and ref.path.target_density >= 0.905, ref.path
-    assert bool(h["attrs"]["complete"])
+    # every section as the default's, but for the mesh size (halved), how far it runs,
+    # and the solver's increments and tolerance (finer: that is what makes it a reference)
+    expected = replace(default, name=ref.name, solver=ref.solver, output=ref.output,
+                       mesh=replace(default.mesh, size=default.mesh.size / 2),
+                       path=replace(default.path, target_density=ref.path.target_density))
+    differ = [f.name for f in fields(Scene) if getattr(ref, f.name) != getattr(expected, f.name)]
+    assert not differ, f"the reference's {differ} differ from the default scene's: remake it (module docstring)"
+    assert ref.path.target_density >= 0.905 and bool(h["attrs"]["complete"]), ref.path
     return h
 
 
