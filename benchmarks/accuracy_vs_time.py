@@ -18,9 +18,14 @@ For each case (hydrostatic and closed-die, N = 0 and N = 0.3, to D = 0.95) it
    a/b the reference reaches in that range (p = F/a saws as the contact front moves), and
    the signed error of Sigma_m at D = 0.80, 0.85, 0.90 and 0.95.
 
+The references run in the same pool as the grid (a reference is the longest run; the grid
+goes on beside it), and the errors are taken once every run is done.
+
 Writes benchmarks/results/accuracy_vs_time.md (the table, the machine and the versions) and
 accuracy_vs_time.png (error against time, one panel per case, this code and the baseline as
-two series) atomically, and prints the table. A setting that fails is listed with its reason.
+two series) atomically, and prints the table. The rows of the cases an invocation does not
+run are carried from the table it replaces (the header says from which date), so the cases
+can be run one invocation at a time. A setting that fails is listed with its reason.
 Time it alone on the machine: the table records the load average.
 """
 
@@ -54,6 +59,19 @@ D_RANGE = (0.80, 0.95)
 AT_DENSITIES = (0.80, 0.85, 0.90, 0.95)
 REFERENCE = {"mesh.size": 0.0125, "mesh.contact_ratio": 0.5, "solver.max_increment": 2.5e-4,
              "solver.force_tolerance": 1e-9}
+#: what a case's reference sets otherwise. Hydrostatic N = 0.3: at 1e-9 the 0.0125 mesh's
+#: steps were cut 153 times from D = 0.787 on and the run stalled at D = 0.9066 (1200
+#: increments in 2607 s, the last ones 3e-7 in D; 2026-12-22), where at 1e-8, the code's
+#: default, the same mesh runs to 0.95 with no cut-back (and the default mesh at 1e-9 to
+#: D = 0.93 with one). Presumably a round-off floor of the residual: with N = 0.3 the
+#: stresses reach 10 sigma_Y (Sigma_m = -10.4 at D = 0.93), and the 0.0125 mesh has four
+#: times the nodes. 1e-8 sigma_Y R0 is orders below the errors this table measures (0.1 %
+#: and up).
+REFERENCE_BY_CASE = {"hydrostatic-N0.3": {"solver.force_tolerance": 1e-8}}
+
+
+def reference_edits(case: str) -> dict:
+    return {**REFERENCE, **REFERENCE_BY_CASE.get(case, {})}
 
 
 @dataclass
@@ -211,18 +229,18 @@ def main():
     # 1. references (cached: the scene text is stored beside each)
     todo = []
     for case in cases:
-        toml = scene_toml(case, REFERENCE)
+        toml = scene_toml(case, reference_edits(case))
         cached = refdir / case / "history.h5"
         if not (cached.exists() and (refdir / case / "input.toml").read_text() == toml):
             todo.append((case, toml))
-    for case, toml in todo:
+    def reference(case, toml):
         print(f"reference {case}: running (mesh {REFERENCE['mesh.size']}, increments <= {REFERENCE['solver.max_increment']:g})",
               flush=True)
         info = run_one(ROOT, toml, refdir / case)
         print(f"reference {case}: {info}", flush=True)
-    refs = {case: read(refdir / case) for case in cases}
 
-    # 2. the grid
+    # 2. the grid, in the same pool as the references (a reference is the longest run: the
+    # grid's runs go on beside it); the errors once every run is done
     base_tree = worktree(args.baseline) if args.baseline else None
     settings = [s for s in grid() if (s.series == "this" or base_tree is not None)
                 and (not args.only or s.label in args.only.split(","))]
@@ -236,13 +254,16 @@ def main():
         out = work / row.setting.series / row.case / row.setting.label.replace(" ", "_").replace("=", "")
         row.info = (args.reuse and reused(toml, out)) or run_one(tree, toml, out)
         row.hist = read(out)
-        if row.hist is not None and refs[row.case] is not None:
-            row.err = errors(row.hist, refs[row.case])
-        print(f"{row.case:18s} {row.setting.series:8s} {row.setting.label:24s} {row.info['wall']:7.1f} s "
-              f"{row.err}", flush=True)
+        print(f"{row.case:18s} {row.setting.series:8s} {row.setting.label:24s} {row.info['wall']:7.1f} s", flush=True)
 
     with ThreadPoolExecutor(args.jobs) as pool:
-        list(pool.map(go, rows))
+        jobs = [pool.submit(reference, case, toml) for case, toml in todo] + [pool.submit(go, row) for row in rows]
+        for job in jobs:
+            job.result()
+    refs = {case: read(refdir / case) for case in cases}
+    for row in rows:
+        if row.hist is not None and refs[row.case] is not None:
+            row.err = errors(row.hist, refs[row.case])
     write(rows, cases, results, args, refs)
 
 
@@ -256,14 +277,20 @@ def write(rows, cases, results: Path, args, refs=None):
 
     refs = refs or {}
     v = software_versions()
+    carried, carried_from = _carried(results / "accuracy_vs_time.md", cases)
+    shown = [c for c in CASES if c in cases or any(_cell(line, 0) == c for line in carried)]
     lines = ["# Run time against error", "",
              f"{time.strftime('%Y-%m-%d')}, {os.uname().nodename}, {os.cpu_count()} cores, load average "
              f"{os.getloadavg()[0]:.1f} at the end, {args.jobs} run(s) at a time; dolfinx {v['dolfinx']}, "
              f"PETSc {v['petsc']}. Reference: mesh {REFERENCE['mesh.size']}, increments <= "
-             f"{REFERENCE['solver.max_increment']:g}, Newton to {REFERENCE['solver.force_tolerance']:g} sigma_Y R0. " +
-             "".join(f"Reference {case}: {len(refs[case]['D'])} increments in {info['wall']:.1f} s. "
-                     for case in cases if refs.get(case) is not None
+             f"{REFERENCE['solver.max_increment']:g}, Newton to {REFERENCE['solver.force_tolerance']:g} sigma_Y R0" +
+             "".join(f" ({case}: to {reference_edits(case)['solver.force_tolerance']:g})" for case in shown
+                     if reference_edits(case)['solver.force_tolerance'] != REFERENCE['solver.force_tolerance']) + ". " +
+             "".join(f"Reference {case}: {len(ref['D'])} increments in {info['wall']:.1f} s. "
+                     for case in shown if (ref := refs.get(case) or read(results / "reference" / case)) is not None
                      and (info := _reference_run(results, case)) is not None) +
+             ("Rows carried from earlier tables (not run in this invocation): " +
+              ", ".join(f"{c} of {carried_from[c]}" for c in shown if c not in cases) + ". " if carried else "") +
              f"Errors: largest relative error over D in [{D_RANGE[0]}, {D_RANGE[1]}] (p: window means over a/b)." +
              (f" {sum(bool(r.info.get('reused')) for r in rows)} of {len(rows)} runs reused (--reuse) from an earlier "
               "invocation, with that invocation's wall times and memory." if any(r.info.get("reused") for r in rows)
@@ -271,10 +298,11 @@ def write(rows, cases, results: Path, args, refs=None):
              "| case | code | setting | wall s | peak MB | increments | Newton its (all) | its / incr. | "
              "Sigma_m err | a/b err | p(a/b) err | " + " | ".join(f"Sigma_m at {d}" for d in AT_DENSITIES) + " | note |",
              "|---|---|---|---|---|---|---|---|---|---|---|" + "---|" * len(AT_DENSITIES) + "---|"]
+    body = []
     for r in rows:
         h = r.hist
         if h is None:
-            lines.append(f"| {r.case} | {r.setting.series} | {r.setting.label} | {r.info.get('wall', 0):.1f} | "
+            body.append(f"| {r.case} | {r.setting.series} | {r.setting.label} | {r.info.get('wall', 0):.1f} | "
                          f"{r.info.get('rss_mb', 0):.0f} | - | - | - | - | - | - | " + "- | " * len(AT_DENSITIES) +
                          f"failed: {r.info.get('message')} |")
             continue
@@ -282,15 +310,40 @@ def write(rows, cases, results: Path, args, refs=None):
         its = int(h["newton_iterations"].sum() + h["failed_iterations"].sum())
         note = "" if h["cutback_iterations_recorded"] else "its of the cut-back attempts not in its history"
         e = r.err
-        lines.append(f"| {r.case} | {r.setting.series} | {r.setting.label} | {r.info['wall']:.1f} | "
+        body.append(f"| {r.case} | {r.setting.series} | {r.setting.label} | {r.info['wall']:.1f} | "
                      f"{r.info['rss_mb']:.0f} | {n} | {its} | {its / n:.1f} | {100 * e.get('Sigma_m', np.nan):.2f} % | "
                      f"{100 * e.get('a/b', np.nan):.2f} % | {100 * e.get('p(a/b)', np.nan):.2f} % | " +
                      "".join(f"{100 * e.get(f'Sigma_m at {d}', np.nan):+.2f} % | " for d in AT_DENSITIES) + f"{note} |")
-    text = "\n".join(lines) + "\n"
+    # one table for all cases, in CASES order (stable: setting order within a case)
+    table = sorted(body + carried, key=lambda line: list(CASES).index(_cell(line, 0)))
+    text = "\n".join(lines + table) + "\n"
     results.mkdir(parents=True, exist_ok=True)
     _atomic(results / "accuracy_vs_time.md", text.encode())
     print(text)
-    _plot(rows, cases, results / "accuracy_vs_time.png")
+    points = [(_cell(line, 0), _cell(line, 1), _cell(line, 2), float(_cell(line, 3)), float(_cell(line, 8).rstrip(" %")))
+              for line in table if _cell(line, 8) != "-"]
+    _plot(points, shown, results / "accuracy_vs_time.png")
+
+
+def _cell(line: str, k: int) -> str:
+    """The k-th cell of a markdown table row."""
+    return line.split("|")[k + 1].strip()
+
+
+def _carried(path: Path, cases) -> tuple[list[str], dict]:
+    """The rows of the existing table whose case this invocation does not run, and the
+    date each such case was run (that table's, or the one it carried): running one case
+    leaves the others' rows standing."""
+    import re
+
+    if not path.exists():
+        return [], {}
+    lines = path.read_text().splitlines()
+    rows = [line for line in lines if line.startswith("| ") and _cell(line, 0) in CASES and _cell(line, 0) not in cases]
+    header = lines[2] if len(lines) > 2 else ""
+    dated = dict(re.findall(r"([\w.-]+) of (\d{4}-\d\d-\d\d)", header.split("not run in this invocation):")[-1])
+                 if "not run in this invocation):" in header else [])
+    return rows, {_cell(r, 0): dated.get(_cell(r, 0), header.split(",")[0]) for r in rows}
 
 
 def _atomic(path: Path, data: bytes):
@@ -299,7 +352,8 @@ def _atomic(path: Path, data: bytes):
     os.replace(tmp, path)
 
 
-def _plot(rows, cases, path: Path):
+def _plot(points, cases, path: Path):
+    """Error against wall time; ``points`` are (case, series, label, wall s, Sigma_m error %)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -308,8 +362,7 @@ def _plot(rows, cases, path: Path):
     fig, axs = plt.subplots(1, len(cases), figsize=(4.5 * len(cases), 4), squeeze=False)
     for ax, case in zip(axs[0], cases):
         for series, style in (("this", "o"), ("baseline", "s")):
-            pts = [(r.info["wall"], 100 * r.err["Sigma_m"], r.setting.label) for r in rows
-                   if r.case == case and r.setting.series == series and r.err]
+            pts = [(wall, err, label) for c, s, label, wall, err in points if c == case and s == series]
             if not pts:
                 continue
             t, e, lab = zip(*pts)
