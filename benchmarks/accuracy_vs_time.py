@@ -63,10 +63,10 @@ REFERENCE = {"mesh.size": 0.0125, "mesh.contact_ratio": 0.5, "solver.max_increme
 #: steps were cut 153 times from D = 0.787 on and the run stalled at D = 0.9066 (1200
 #: increments in 2607 s, the last ones 3e-7 in D; 2026-12-22), where at 1e-8, the code's
 #: default, the same mesh runs to 0.95 with no cut-back (and the default mesh at 1e-9 to
-#: D = 0.93 with one). Presumably a round-off floor of the residual: with N = 0.3 the
-#: stresses reach 10 sigma_Y (Sigma_m = -10.4 at D = 0.93), and the 0.0125 mesh has four
-#: times the nodes. 1e-8 sigma_Y R0 is orders below the errors this table measures (0.1 %
-#: and up).
+#: D = 0.93 with one). The residual has a round-off floor there: 7.0e-10 sigma_Y R0 at
+#: D = 0.905 (benchmarks/residual_floor.py; 5.4e-10 to 7.7e-10 on the default mesh at N =
+#: 0.3 and N = 0, so 1e-9 sits at the floor in every case). 1e-8 sigma_Y R0
+#: is orders below the errors this table measures (0.1 % and up).
 REFERENCE_BY_CASE = {"hydrostatic-N0.3": {"solver.force_tolerance": 1e-8}}
 
 
