@@ -1,11 +1,15 @@
 """FE yield surfaces of precompacts by probing (Secs. 4.3, 4.5, 6; Figs. 9, 13, 17, 18).
 
 Each precompact (hydrostatic D = 0.80, 0.85 for Fig. 9; closed-die D = 0.80, 0.85 for
-Fig. 17(a); with ``--stage2`` also D = 0.95 and 0.98 for Figs. 13, 17(b) and 18) is compacted on the
-quarter cell, unloaded and probed along the default strain paths by
-``compaction.probe.probe_yield_surface``; the FE points are drawn with the slip-line
-surfaces of ``compaction.analytical.yield_surfaces`` (Stage I: mechanisms A-F on the
-Sec. 2.2 geometry; Stage II: Fig. 12 fields) and, for Figs. 13 and 17(b), Gurson's Eq. 31.
+Fig. 17(a); with ``--stage2`` also D = 0.95 and 0.98 for Figs. 13, 17(b) and 18) is compacted,
+unloaded and probed along the default strain paths by ``compaction.probe.probe_yield_surface``,
+as ``compaction probe`` does: a hydrostatic precompact on the eighth cell, probed on the quarter
+cell made of it and its mirror image, each probe at psi and 90 - psi run once (9 of the 17
+default angles); a closed-die one on the quarter cell. The FE points are drawn with the
+slip-line surfaces of ``compaction.analytical.yield_surfaces`` (Stage I: mechanisms A-F on
+the Sec. 2.2 geometry; Stage II: Fig. 12 fields) and, for Figs. 13 and 17(b), Gurson's
+Eq. 31; the numbers the figures show, for the cases of the invocation, go into
+``yield_surfaces.md`` beside them (``summary``).
 
     python demos/fe_yield_surfaces.py [--runs out/fe_probe] [--out docs/img/fe]
                                       [--mesh-size H] [--stage2] [--quick]
@@ -49,7 +53,9 @@ def case_scene(path: str, D: float, mesh_size: float | None) -> Scene:
                "output": {"progress": False}}
     if mesh_size is not None:
         changes["mesh"] = {"size": mesh_size}
-    return probe_scene(with_changes(Scene(name=f"{path} D = {D}"), **changes))
+    scene = with_changes(Scene(name=f"{path} D = {D}"), **changes)
+    probe_scene(scene)  # the square array only; the procedure picks the cell, as the CLI's does
+    return scene
 
 
 def say(msg: str) -> None:
@@ -63,10 +69,16 @@ def say(msg: str) -> None:
 def run_case(scene: Scene, settings: ProbeSettings, out: pathlib.Path) -> dict:
     from dataclasses import asdict
 
+    from compaction.probe.procedure import on_eighth_cell
+
     done = out / "yield_surface.h5"
     if done.exists():
         data = read_yield_surface(done)
-        if data["attrs"].get("scene") == scene_to_toml(scene) and \
+        # the file stores the probes' (quarter-cell) scene; the cell of the precompaction
+        # is the precompact group's "cell" (files from before 2026-12-22 lack it: rerun)
+        cell = "eighth" if on_eighth_cell(scene) else "quarter"
+        if data["attrs"].get("scene") == scene_to_toml(probe_scene(scene)) and \
+                data.get("precompact", {}).get("attrs", {}).get("cell") == cell and \
                 json.loads(data["attrs"]["settings"]) == json.loads(json.dumps(asdict(settings))):
             say(f"  reusing {done}")
             return data
@@ -139,6 +151,48 @@ def figure(cases, title, fname, out, stage2=False, gurson_only=False):
     print(f"{fname}: " + "; ".join(notes))
 
 
+def summary(data: dict, scenes: dict, out: pathlib.Path) -> None:
+    """Write the numbers the figures show, per precompact, into ``out/yield_surfaces.md``
+    (atomically): the loading point, the uniaxial strengths (psi = -60: Sigma1 = 0;
+    psi = 150: Sigma2 = 0), the vertex measures of ``vertex_at``, for a hydrostatic Stage II
+    precompact the radius of each FE point over that of the slip-line fields G-K along its
+    ray (Sec. 4.5), and the probe's wall time."""
+    import os
+
+    from compaction.analytical.yield_surfaces import slipline_yield_surface_stage2
+
+    lines = ["# FE yield surfaces (demos/fe_yield_surfaces.py)", "",
+             f"{time.strftime('%Y-%m-%d')}; stresses over sigma_Y. Radius / G-K: |Sigma| of the FE points over "
+             "the Stage II slip-line surface's along the same ray (hydrostatic D >= 0.95).", "",
+             "| path | D | mesh | cell | loading point | uniaxial (psi = -60, 150) | cone psi | chord angle | "
+             "radius / G-K | probes run | wall s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for (path, D), d in data.items():
+        t, SL = d["yield_points"], d["unload"]["Sigma_loaded"]
+        ok = t["done"] > 0
+        psi, S1, S2 = t["psi"][ok], t["Sigma1"][ok], t["Sigma2"][ok]
+        v = vertex_at(SL, psi, S1, S2)
+        uni = [f"{abs(S2[psi == -60.0][0]):.3f}" if np.any(psi == -60.0) else "-",
+               f"{abs(S1[psi == 150.0][0]):.3f}" if np.any(psi == 150.0) else "-"]
+        ratio = "-"
+        if path == "hydrostatic" and D >= 0.95:
+            s = slipline_yield_surface_stage2(D, num=361)
+            ray = np.interp(np.arctan2(-S2, -S1), np.arctan2(-s.sigma2, -s.sigma1), np.hypot(s.sigma1, s.sigma2))
+            r = np.hypot(S1, S2) / ray
+            ratio = f"{r.min():.3f}-{r.max():.3f}"
+        cone = f"{v.cone[0]:g}..{v.cone[1]:g}" if v.cone else "-"
+        cell = "eighth, probed mirrored" if d["precompact"]["attrs"].get("cell") == "eighth" else "quarter"
+        mesh = scenes[path, D].mesh.size
+        run = sum(bool(np.isnan(float(p["attrs"].get("mirror_of", np.nan)))) for p in d["probes"].values())
+        lines.append(f"| {path} | {D} | {mesh} | {cell} | ({SL[0]:.3f}, {SL[1]:.3f}) | {uni[0]}, {uni[1]} | {cone} | "
+                     f"{v.angle:.0f} deg | {ratio} | {run} of {len(d['probes'])} | {d['attrs'].get('wall_time', float('nan')):.1f} |")
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = out / "yield_surfaces.md.partial"
+    tmp.write_text("\n".join(lines) + "\n")
+    os.replace(tmp, out / "yield_surfaces.md")
+    print(f"{out / 'yield_surfaces.md'}")
+
+
 def figure18(data, out):
     """Fig. 18: every FE surface, (a) in (Sigma1, Sigma2), (b) as (Sigma1 - Sigma2)/2
     against (Sigma1 + Sigma2)/2, hydrostatic solid, closed-die dashed."""
@@ -191,10 +245,11 @@ def main(argv=None) -> int:
     wanted = [("hydrostatic", 0.80), ("hydrostatic", 0.85), ("closed-die", 0.80), ("closed-die", 0.85)]
     if args.stage2:
         wanted += [(p, D) for p in ("hydrostatic", "closed-die") for D in (0.95, 0.98)]
-    data = {}
+    data, scenes = {}, {}
     for path, D in wanted:
         say(f"{path} D = {D}")
-        data[path, D] = run_case(case_scene(path, D, mesh), settings, runs / f"{path}_D{D:.2f}")
+        scenes[path, D] = case_scene(path, D, mesh)
+        data[path, D] = run_case(scenes[path, D], settings, runs / f"{path}_D{D:.2f}")
     failed = [k for k, d in data.items() if not d["attrs"]["complete"]]
     from compaction.compat import MPI
 
@@ -211,6 +266,7 @@ def main(argv=None) -> int:
                "Fig. 17b (FE): Stage II closed-die precompacts", "fig17b_fe_yield_surfaces.png", out,
                stage2=True, gurson_only=True)
         figure18(data, out)
+    summary(data, scenes, out)
     print(f"total {time.perf_counter() - t0:.1f} s")
     if failed:
         print(f"incomplete (some probes failed): {failed}", file=sys.stderr)
