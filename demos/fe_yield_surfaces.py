@@ -38,6 +38,7 @@ from compaction.probe import (  # noqa: E402
     ProbeSettings,
     probe_scene,
     probe_yield_surface,
+    radius_ratio,
     read_yield_surface,
     surface_polyline,
     vertex_at,
@@ -177,8 +178,7 @@ def summary(data: dict, scenes: dict, out: pathlib.Path) -> None:
         ratio = "-"
         if path == "hydrostatic" and D >= 0.95:
             s = slipline_yield_surface_stage2(D, num=361)
-            ray = np.interp(np.arctan2(-S2, -S1), np.arctan2(-s.sigma2, -s.sigma1), np.hypot(s.sigma1, s.sigma2))
-            r = np.hypot(S1, S2) / ray
+            r = radius_ratio(S1, S2, s.sigma1, s.sigma2)
             ratio = f"{r.min():.3f}-{r.max():.3f}"
         cone = f"{v.cone[0]:g}..{v.cone[1]:g}" if v.cone else "-"
         cell = "eighth, probed mirrored" if d["precompact"]["attrs"].get("cell") == "eighth" else "quarter"

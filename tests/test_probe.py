@@ -16,6 +16,7 @@ from compaction.probe import (
     convexity_defect,
     limit_yield,
     probe_yield_surface,
+    radius_ratio,
     read_yield_surface,
     surface_sensitivity,
     vertex_at,
@@ -434,6 +435,22 @@ def test_fe_surface_lies_inside_the_slip_line_surface_at_085(tmp_path):
     assert np.all((ratio > 0.93) & (ratio < 0.99)), ratio
 
 
+def test_radius_ratio_is_one_on_the_other_surface_and_scales_with_the_radius():
+    """radius_ratio along rays: points on the line Sigma1 + Sigma2 = -2 (given in shuffled
+    order, as a surface's points need not come sorted by angle) have ratio 1, to the
+    error of interpolating the line's radius 2 / (cos + sin) linearly over 361 angles
+    (< 1e-4, measured 6e-6), and points at 0.9 of it have 0.9."""
+    rng = np.random.default_rng(0)
+    theta = rng.permutation(np.linspace(0.0, np.pi / 2, 361))
+    rho = 2.0 / (np.cos(theta) + np.sin(theta))
+    line1, line2 = -rho * np.cos(theta), -rho * np.sin(theta)
+    probe = np.linspace(0.05, np.pi / 2 - 0.05, 17)
+    r = 2.0 / (np.cos(probe) + np.sin(probe))
+    S1, S2 = -r * np.cos(probe), -r * np.sin(probe)
+    assert np.allclose(radius_ratio(S1, S2, line1, line2), 1.0, atol=1e-4)
+    assert np.allclose(radius_ratio(0.9 * S1, 0.9 * S2, line1, line2), 0.9, atol=1e-4)
+
+
 @pytest.mark.slow
 def test_stage2_surface_has_a_corner_and_follows_the_slip_line_fields(tmp_path_factory):
     """Sec. 4.5, Fig. 13: after hydrostatic compaction to D = 0.95 (Stage II) the FE and
@@ -458,10 +475,7 @@ def test_stage2_surface_has_a_corner_and_follows_the_slip_line_fields(tmp_path_f
     assert v.cone is not None and v.cone[0] <= 30.0 and v.cone[1] >= 60.0, v
     assert v.angle < 135.0, v
     s = ys.slipline_yield_surface_stage2(0.95, num=361)
-    ang_s = np.arctan2(-s.sigma2, -s.sigma1)
-    rad_s = np.hypot(s.sigma1, s.sigma2)
-    ang = np.arctan2(-t["Sigma2"], -t["Sigma1"])
-    ratio = np.hypot(t["Sigma1"], t["Sigma2"]) / np.interp(ang, ang_s, rad_s)
+    ratio = radius_ratio(t["Sigma1"], t["Sigma2"], s.sigma1, s.sigma2)
     assert np.all((ratio >= 0.90) & (ratio <= 1.02)), ratio
 
 

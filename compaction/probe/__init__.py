@@ -24,6 +24,7 @@ from compaction.probe.surface import (
     Vertex,
     convexity_defect,
     distance_to_polyline,
+    radius_ratio,
     surface_polyline,
     surface_sensitivity,
     vertex_at,
@@ -44,6 +45,6 @@ def probe_yield_surface(scene, out, settings=ProbeSettings(), comm=None, log=Non
 __all__ = [
     "ANGLE_RANGE", "DEFAULT_ANGLES", "STEM", "ProbeSettings", "Vertex", "YieldPoint", "convexity_defect",
     "distance_to_polyline", "limit_yield", "points_table", "probe_scene", "probe_yield_surface",
-    "read_yield_surface", "settings_with", "surface_polyline", "surface_sensitivity", "tangents",
+    "radius_ratio", "read_yield_surface", "settings_with", "surface_polyline", "surface_sensitivity", "tangents",
     "validate_settings", "vertex_at",
 ]

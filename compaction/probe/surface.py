@@ -116,3 +116,15 @@ def vertex_at(loading, psi, S1, S2, tolerance: float = 0.01, min_distance: float
         angle = math.degrees(math.acos(np.clip(u @ v / (np.hypot(*u) * np.hypot(*v)), -1.0, 1.0)))
     return Vertex(cone, angle, tolerance, min_distance)
 
+
+
+def radius_ratio(S1, S2, other_S1, other_S2) -> np.ndarray:
+    """|Sigma| of each point (S1, S2) over the radius of the surface (other_S1, other_S2)
+    along the same ray from the origin: below 1 inside that surface, above 1 outside. The
+    other surface must be star-shaped about the origin in the compressive quadrant (the
+    slip-line and Gurson surfaces are), and is interpolated linearly in the polar angle."""
+    S1, S2, o1, o2 = (np.asarray(x, float) for x in (S1, S2, other_S1, other_S2))
+    angle = np.arctan2(-o2, -o1)
+    order = np.argsort(angle)
+    ray = np.interp(np.arctan2(-S2, -S1), angle[order], np.hypot(o1, o2)[order])
+    return np.hypot(S1, S2) / ray
