@@ -233,6 +233,7 @@ def main():
         cached = refdir / case / "history.h5"
         if not (cached.exists() and (refdir / case / "input.toml").read_text() == toml):
             todo.append((case, toml))
+
     def reference(case, toml):
         print(f"reference {case}: running (mesh {REFERENCE['mesh.size']}, increments <= {REFERENCE['solver.max_increment']:g})",
               flush=True)

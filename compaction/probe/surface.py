@@ -117,7 +117,6 @@ def vertex_at(loading, psi, S1, S2, tolerance: float = 0.01, min_distance: float
     return Vertex(cone, angle, tolerance, min_distance)
 
 
-
 def radius_ratio(S1, S2, other_S1, other_S2) -> np.ndarray:
     """|Sigma| of each point (S1, S2) over the radius of the surface (other_S1, other_S2)
     along the same ray from the origin: below 1 inside that surface, above 1 outside. The
