@@ -66,8 +66,12 @@ REFERENCE = {"mesh.size": 0.0125, "mesh.contact_ratio": 0.5, "solver.max_increme
 #: D = 0.93 with one). The residual has a round-off floor there: 7.0e-10 sigma_Y R0 at
 #: D = 0.905 (benchmarks/residual_floor.py; 5.4e-10 to 7.7e-10 on the default mesh at N =
 #: 0.3 and N = 0, so 1e-9 sits at the floor in every case). 1e-8 sigma_Y R0
-#: is orders below the errors this table measures (0.1 % and up).
-REFERENCE_BY_CASE = {"hydrostatic-N0.3": {"solver.force_tolerance": 1e-8}}
+#: is orders below the errors this table measures (0.1 % and up). Closed-die N = 0 was
+#: run at 1e-8 from the start (2026-12-23): hydrostatic N = 0's 1e-9 reference got through
+#: only after 144 cut-backs (3707 Newton iterations in cut-back attempts), and the quarter
+#: cell has twice its unknowns.
+REFERENCE_BY_CASE = {"hydrostatic-N0.3": {"solver.force_tolerance": 1e-8},
+                     "closed-die-N0": {"solver.force_tolerance": 1e-8}}
 
 
 def reference_edits(case: str) -> dict:
@@ -145,9 +149,11 @@ def run_one(tree: Path, toml: str, out: Path) -> dict:
 
 
 def reused(toml: str, out: Path) -> dict | None:
-    """The measurement a previous invocation left in ``out`` for the same scene, or None."""
+    """The measurement a previous invocation left in ``out`` for the same scene, or None (also
+    for a run that failed or was killed: it is run again)."""
     if (out / "run.json").exists() and (out / "input.toml").exists() and (out / "input.toml").read_text() == toml:
-        return {**json.loads((out / "run.json").read_text()), "reused": True}
+        info = json.loads((out / "run.json").read_text())
+        return {**info, "reused": True} if info.get("code") == 0 else None
     return None
 
 
@@ -207,7 +213,8 @@ def main():
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--baseline", default="cc39dfc", help="commit for the second series ('' for none)")
     ap.add_argument("--jobs", type=int, default=1, help="runs at a time (each is serial)")
-    ap.add_argument("--only", help="comma-separated setting labels to run (default: all)")
+    ap.add_argument("--only", help="comma-separated setting labels to run (default: all); a label "
+                    "prefixed 'this:' or 'baseline:' is run for that series only")
     ap.add_argument("--reuse", action="store_true", help="take a setting's run (wall time, memory, history) "
                     "from --work when a previous invocation left one for the same scene, instead of running it")
     ap.add_argument("--quick", action="store_true", help="smoke test of the script: D = 0.82, reference on "
@@ -244,7 +251,7 @@ def main():
     # grid's runs go on beside it); the errors once every run is done
     base_tree = worktree(args.baseline) if args.baseline else None
     settings = [s for s in grid() if (s.series == "this" or base_tree is not None)
-                and (not args.only or s.label in args.only.split(","))]
+                and (not args.only or {s.label, f"{s.series}:{s.label}"} & set(args.only.split(",")))]
     rows = [Row(case, s) for s in settings for case in cases if case in s.cases]
 
     def go(row: Row):
