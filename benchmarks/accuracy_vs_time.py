@@ -24,8 +24,9 @@ goes on beside it), and the errors are taken once every run is done.
 Writes benchmarks/results/accuracy_vs_time.md (the table, the machine and the versions) and
 accuracy_vs_time.png (error against time, one panel per case, this code and the baseline as
 two series) atomically, and prints the table. The rows of the cases an invocation does not
-run are carried from the table it replaces (the header says from which date), so the cases
-can be run one invocation at a time. A setting that fails is listed with its reason.
+run, and of the settings ``--only`` leaves out, are carried from the table it replaces (each
+carried row's note says from which date), so the cases and settings can be run one
+invocation at a time. A setting that fails is listed with its reason.
 Time it alone on the machine: the table records the load average.
 """
 
@@ -98,6 +99,11 @@ def grid() -> list[Setting]:
     s.append(Setting("penalty gamma0 = 3", {"contact.gamma0": 3.0}))
     s.append(Setting("quarter cell", {"mesh.cell": "quarter"}, cases=("hydrostatic-N0", "hydrostatic-N0.3")))
     s.append(Setting("linesearch basic", {"solver.linesearch": "basic"}))
+    # the largest increment halved with the mesh (the 0.0125 mesh spends 14-22 % of its Newton
+    # iterations in cut-back attempts at N = 0 with the default's 1e-3)
+    s.append(Setting("mesh 0.0125 max increment 0.0005",
+                     {"mesh.size": 0.0125, "mesh.contact_ratio": 0.5, "solver.max_increment": 5e-4},
+                     cases=("hydrostatic-N0", "closed-die-N0")))
     # the baseline's own default and mesh levels (only fields that existed then)
     s.append(Setting("default", {}, "baseline"))
     for size, ratio in ((0.05, 0.25), (0.0125, 0.5)):
@@ -253,6 +259,8 @@ def main():
     settings = [s for s in grid() if (s.series == "this" or base_tree is not None)
                 and (not args.only or {s.label, f"{s.series}:{s.label}"} & set(args.only.split(",")))]
     rows = [Row(case, s) for s in settings for case in cases if case in s.cases]
+    # the finest meshes first: the longest runs start at once, the short ones fill in beside them
+    rows.sort(key=lambda r: r.setting.edits.get("mesh.size", 1.0))
 
     def go(row: Row):
         tree = ROOT if row.setting.series == "this" else base_tree
@@ -285,7 +293,7 @@ def write(rows, cases, results: Path, args, refs=None):
 
     refs = refs or {}
     v = software_versions()
-    carried, carried_from = _carried(results / "accuracy_vs_time.md", cases)
+    carried = _carried(results / "accuracy_vs_time.md", {(r.case, r.setting.series, r.setting.label) for r in rows})
     shown = [c for c in CASES if c in cases or any(_cell(line, 0) == c for line in carried)]
     lines = ["# Run time against error", "",
              f"{time.strftime('%Y-%m-%d')}, {os.uname().nodename}, {os.cpu_count()} cores, load average "
@@ -297,8 +305,8 @@ def write(rows, cases, results: Path, args, refs=None):
              "".join(f"Reference {case}: {len(ref['D'])} increments in {info['wall']:.1f} s. "
                      for case in shown if (ref := refs.get(case) or read(results / "reference" / case)) is not None
                      and (info := _reference_run(results, case)) is not None) +
-             ("Rows carried from earlier tables (not run in this invocation): " +
-              ", ".join(f"{c} of {carried_from[c]}" for c in shown if c not in cases) + ". " if carried else "") +
+             (f"{len(carried)} rows carried from earlier tables (not run in this invocation; the note gives "
+              "the date each was run). " if carried else "") +
              f"Errors: largest relative error over D in [{D_RANGE[0]}, {D_RANGE[1]}] (p: window means over a/b)." +
              (f" {sum(bool(r.info.get('reused')) for r in rows)} of {len(rows)} runs reused (--reuse) from an earlier "
               "invocation, with that invocation's wall times and memory." if any(r.info.get("reused") for r in rows)
@@ -322,8 +330,12 @@ def write(rows, cases, results: Path, args, refs=None):
                      f"{r.info['rss_mb']:.0f} | {n} | {its} | {its / n:.1f} | {100 * e.get('Sigma_m', np.nan):.2f} % | "
                      f"{100 * e.get('a/b', np.nan):.2f} % | {100 * e.get('p(a/b)', np.nan):.2f} % | " +
                      "".join(f"{100 * e.get(f'Sigma_m at {d}', np.nan):+.2f} % | " for d in AT_DENSITIES) + f"{note} |")
-    # one table for all cases, in CASES order (stable: setting order within a case)
-    table = sorted(body + carried, key=lambda line: list(CASES).index(_cell(line, 0)))
+    # one table for all cases, in CASES order, and within a case this code's settings in grid
+    # order, then the baseline's
+    order = [(s.series, s.label) for s in sorted(grid(), key=lambda s: s.series != "this")]
+    table = sorted(body + carried, key=lambda line: (list(CASES).index(_cell(line, 0)),
+                                                     order.index((_cell(line, 1), _cell(line, 2)))
+                                                     if (_cell(line, 1), _cell(line, 2)) in order else len(order)))
     text = "\n".join(lines + table) + "\n"
     results.mkdir(parents=True, exist_ok=True)
     _atomic(results / "accuracy_vs_time.md", text.encode())
@@ -338,20 +350,32 @@ def _cell(line: str, k: int) -> str:
     return line.split("|")[k + 1].strip()
 
 
-def _carried(path: Path, cases) -> tuple[list[str], dict]:
-    """The rows of the existing table whose case this invocation does not run, and the
-    date each such case was run (that table's, or the one it carried): running one case
-    leaves the others' rows standing."""
+def _carried(path: Path, run: set) -> list[str]:
+    """The rows of the existing table that this invocation does not run (``run`` holds the
+    (case, series, label) it does), each with the date it was run in its note: running one
+    case, or some settings of one, leaves the other rows standing."""
     import re
 
     if not path.exists():
-        return [], {}
+        return []
     lines = path.read_text().splitlines()
-    rows = [line for line in lines if line.startswith("| ") and _cell(line, 0) in CASES and _cell(line, 0) not in cases]
     header = lines[2] if len(lines) > 2 else ""
-    dated = dict(re.findall(r"([\w.-]+) of (\d{4}-\d\d-\d\d)", header.split("not run in this invocation):")[-1])
-                 if "not run in this invocation):" in header else [])
-    return rows, {_cell(r, 0): dated.get(_cell(r, 0), header.split(",")[0]) for r in rows}
+    table_date = header.split(",")[0]
+    # tables before the per-row dates named the carried cases' dates in the header
+    case_dates = dict(re.findall(r"([\w.-]+) of (\d{4}-\d\d-\d\d)", header.split("not run in this invocation):")[-1])
+                      if "not run in this invocation):" in header else [])
+    rows = []
+    for line in lines:
+        if not (line.startswith("| ") and _cell(line, 0) in CASES) or (_cell(line, 0), _cell(line, 1), _cell(line, 2)) in run:
+            continue
+        note = _cell(line, len(line.split("|")) - 3)
+        if "run on " not in note:
+            date = case_dates.get(_cell(line, 0), table_date)
+            cells = line.split("|")
+            cells[-2] = " " + "; ".join(x for x in (f"run on {date}", note) if x) + " "
+            line = "|".join(cells)
+        rows.append(line)
+    return rows
 
 
 def _atomic(path: Path, data: bytes):
