@@ -352,29 +352,22 @@ def _cell(line: str, k: int) -> str:
 
 def _carried(path: Path, run: set) -> list[str]:
     """The rows of the existing table that this invocation does not run (``run`` holds the
-    (case, series, label) it does), each with the date it was run in its note: running one
-    case, or some settings of one, leaves the other rows standing."""
-    import re
-
+    (case, series, label) it does), each with the date it was run in its note (the rows that
+    table's own invocation ran get its date): running one case, or some settings of one,
+    leaves the other rows standing."""
     if not path.exists():
         return []
     lines = path.read_text().splitlines()
-    header = lines[2] if len(lines) > 2 else ""
-    table_date = header.split(",")[0]
-    # tables before the per-row dates named the carried cases' dates in the header
-    case_dates = dict(re.findall(r"([\w.-]+) of (\d{4}-\d\d-\d\d)", header.split("not run in this invocation):")[-1])
-                      if "not run in this invocation):" in header else [])
+    table_date = lines[2].split(",")[0] if len(lines) > 2 else ""
     rows = []
     for line in lines:
         if not (line.startswith("| ") and _cell(line, 0) in CASES) or (_cell(line, 0), _cell(line, 1), _cell(line, 2)) in run:
             continue
-        note = _cell(line, len(line.split("|")) - 3)
+        cells = line.split("|")
+        note = cells[-2].strip()
         if "run on " not in note:
-            date = case_dates.get(_cell(line, 0), table_date)
-            cells = line.split("|")
-            cells[-2] = " " + "; ".join(x for x in (f"run on {date}", note) if x) + " "
-            line = "|".join(cells)
-        rows.append(line)
+            cells[-2] = " " + "; ".join(x for x in (f"run on {table_date}", note) if x) + " "
+        rows.append("|".join(cells))
     return rows
 
 
