@@ -23,7 +23,7 @@ goes on beside it), and the errors are taken once every run is done.
 
 Writes benchmarks/results/accuracy_vs_time.md (the table, the machine and the versions) and
 accuracy_vs_time.png (error against time, one panel per case, this code and the baseline as
-two series) atomically, and prints the table. The rows of the cases an invocation does not
+two series, and the rows run on another day than the case's default apart) atomically, and prints the table. The rows of the cases an invocation does not
 run, and of the settings ``--only`` leaves out, are carried from the table it replaces (each
 carried row's note says from which date), so the cases and settings can be run one
 invocation at a time. A setting that fails is listed with its reason.
@@ -340,9 +340,19 @@ def write(rows, cases, results: Path, args, refs=None):
     results.mkdir(parents=True, exist_ok=True)
     _atomic(results / "accuracy_vs_time.md", text.encode())
     print(text)
-    points = [(_cell(line, 0), _cell(line, 1), _cell(line, 2), float(_cell(line, 3)), float(_cell(line, 8).rstrip(" %")))
-              for line in table if _cell(line, 8) != "-"]
-    _plot(points, shown, results / "accuracy_vs_time.png")
+    _plot(_points(table, time.strftime('%Y-%m-%d')), shown, results / "accuracy_vs_time.png")
+
+
+def _points(table: list[str], today: str) -> list[tuple]:
+    """(case, series, label, wall s, Sigma_m error %, date run) of the table's rows that ran."""
+    import re
+
+    def run_on(line):
+        found = re.search(r"run on (\d{4}-\d\d-\d\d)", line.split("|")[-2])
+        return found.group(1) if found else today
+
+    return [(_cell(line, 0), _cell(line, 1), _cell(line, 2), float(_cell(line, 3)), float(_cell(line, 8).rstrip(" %")),
+             run_on(line)) for line in table if _cell(line, 8) != "-"]
 
 
 def _cell(line: str, k: int) -> str:
@@ -378,27 +388,36 @@ def _atomic(path: Path, data: bytes):
 
 
 def _plot(points, cases, path: Path):
-    """Error against wall time; ``points`` are (case, series, label, wall s, Sigma_m error %)."""
+    """Error against wall time; ``points`` are (case, series, label, wall s, Sigma_m error %,
+    date run). A row run on another day than the case's default is drawn apart: its time is
+    not comparable (the machine's speed changes from day to day)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, axs = plt.subplots(1, len(cases), figsize=(4.5 * len(cases), 4), squeeze=False)
+    colours = {"this": "C0", "baseline": "C1", "other day": "C2"}
     for ax, case in zip(axs[0], cases):
-        for series, style in (("this", "o"), ("baseline", "s")):
-            pts = [(wall, err, label) for c, s, label, wall, err in points if c == case and s == series]
+        day = next((d for c, s, label, _, _, d in points if c == case and s == "this" and label == "default"), None)
+        for series, style in (("this", "o"), ("baseline", "s"), ("other day", "x")):
+            pts = [(wall, err, label) for c, s, label, wall, err, d in points if c == case
+                   and (s == series and d == day or series == "other day" and d != day)]
             if not pts:
                 continue
             t, e, lab = zip(*pts)
-            ax.loglog(t, e, style, label="this code" if series == "this" else "baseline", mfc="none" if series == "baseline" else None)
+            ax.loglog(t, e, style, color=colours[series], mfc="none" if series == "baseline" else None,
+                      label={"this": "this code", "baseline": "baseline"}.get(
+                          series, "run on another day than the case's default (time not comparable)"))
             for ti, ei, li in zip(t, e, lab):
                 ax.annotate(li, (ti, ei), fontsize=6, xytext=(3, 3), textcoords="offset points")
         ax.set_title(case)
         ax.set_xlabel("wall time [s]")
         ax.set_ylabel("max |Sigma_m error| over D in [0.80, 0.95] [%]")
-        ax.legend(fontsize=7)
-    fig.tight_layout()
+    # one legend for all panels, above them (inside, it hides points)
+    handles = {h.get_label(): h for ax in axs[0] for h in ax.get_lines()}
+    fig.legend(handles.values(), handles.keys(), loc="upper center", ncol=len(handles), fontsize=8)
+    fig.tight_layout(rect=(0, 0, 1, 0.92))
     tmp = path.with_name(path.stem + ".partial.png")
     fig.savefig(tmp, dpi=120)
     os.replace(tmp, path)
