@@ -23,10 +23,10 @@ goes on beside it), and the errors are taken once every run is done.
 
 Writes benchmarks/results/accuracy_vs_time.md (the table, the machine and the versions) and
 accuracy_vs_time.png (error against time, one panel per case, this code and the baseline as
-two series, and the rows run on another day than the case's default apart) atomically, and prints the table. The rows of the cases an invocation does not
-run, and of the settings ``--only`` leaves out, are carried from the table it replaces (each
-carried row's note says from which date), so the cases and settings can be run one
-invocation at a time. A setting that fails is listed with its reason.
+two series, and the rows run on another day than the case's default apart) atomically, and
+prints the table. Each row's note says the date it was run. The rows of the cases an
+invocation does not run, and of the settings ``--only`` leaves out, are carried from the
+table it replaces, so the cases and settings can be run one invocation at a time. A setting that fails is listed with its reason.
 Time it alone on the machine: the table records the load average.
 """
 
@@ -312,24 +312,29 @@ def write(rows, cases, results: Path, args, refs=None):
               "invocation, with that invocation's wall times and memory." if any(r.info.get("reused") for r in rows)
               else ""), "",
              "| case | code | setting | wall s | peak MB | increments | Newton its (all) | its / incr. | "
-             "Sigma_m err | a/b err | p(a/b) err | " + " | ".join(f"Sigma_m at {d}" for d in AT_DENSITIES) + " | note |",
-             "|---|---|---|---|---|---|---|---|---|---|---|" + "---|" * len(AT_DENSITIES) + "---|"]
+             "Sigma_m err | a/b err | p(a/b) err | " + " | ".join(f"Sigma_m at {d}" for d in AT_DENSITIES) +
+             " | its in cut-back attempts (attempts) | note |",
+             "|---|---|---|---|---|---|---|---|---|---|---|" + "---|" * len(AT_DENSITIES) + "---|---|"]
     body = []
+    run_on = f"run on {time.strftime('%Y-%m-%d')}"
     for r in rows:
         h = r.hist
         if h is None:
             body.append(f"| {r.case} | {r.setting.series} | {r.setting.label} | {r.info.get('wall', 0):.1f} | "
                          f"{r.info.get('rss_mb', 0):.0f} | - | - | - | - | - | - | " + "- | " * len(AT_DENSITIES) +
-                         f"failed: {r.info.get('message')} |")
+                         f"- | {run_on}; failed: {r.info.get('message')} |")
             continue
         n = len(h["D"])
         its = int(h["newton_iterations"].sum() + h["failed_iterations"].sum())
-        note = "" if h["cutback_iterations_recorded"] else "its of the cut-back attempts not in its history"
+        recorded = h["cutback_iterations_recorded"]
+        cutback = f"{int(h['failed_iterations'].sum()) if recorded else '-'} ({int(h['cutbacks'].sum())})"
+        note = run_on + ("" if recorded else "; its of the cut-back attempts not in its history")
         e = r.err
         body.append(f"| {r.case} | {r.setting.series} | {r.setting.label} | {r.info['wall']:.1f} | "
                      f"{r.info['rss_mb']:.0f} | {n} | {its} | {its / n:.1f} | {100 * e.get('Sigma_m', np.nan):.2f} % | "
                      f"{100 * e.get('a/b', np.nan):.2f} % | {100 * e.get('p(a/b)', np.nan):.2f} % | " +
-                     "".join(f"{100 * e.get(f'Sigma_m at {d}', np.nan):+.2f} % | " for d in AT_DENSITIES) + f"{note} |")
+                     "".join(f"{100 * e.get(f'Sigma_m at {d}', np.nan):+.2f} % | " for d in AT_DENSITIES) +
+                     f"{cutback} | {note} |")
     # one table for all cases, in CASES order, and within a case this code's settings in grid
     # order, then the baseline's
     order = [(s.series, s.label) for s in sorted(grid(), key=lambda s: s.series != "this")]
@@ -340,19 +345,15 @@ def write(rows, cases, results: Path, args, refs=None):
     results.mkdir(parents=True, exist_ok=True)
     _atomic(results / "accuracy_vs_time.md", text.encode())
     print(text)
-    _plot(_points(table, time.strftime('%Y-%m-%d')), shown, results / "accuracy_vs_time.png")
+    _plot(_points(table), shown, results / "accuracy_vs_time.png")
 
 
-def _points(table: list[str], today: str) -> list[tuple]:
+def _points(table: list[str]) -> list[tuple]:
     """(case, series, label, wall s, Sigma_m error %, date run) of the table's rows that ran."""
     import re
 
-    def run_on(line):
-        found = re.search(r"run on (\d{4}-\d\d-\d\d)", line.split("|")[-2])
-        return found.group(1) if found else today
-
     return [(_cell(line, 0), _cell(line, 1), _cell(line, 2), float(_cell(line, 3)), float(_cell(line, 8).rstrip(" %")),
-             run_on(line)) for line in table if _cell(line, 8) != "-"]
+             re.search(r"run on (\d{4}-\d\d-\d\d)", line).group(1)) for line in table if _cell(line, 8) != "-"]
 
 
 def _cell(line: str, k: int) -> str:
@@ -362,23 +363,12 @@ def _cell(line: str, k: int) -> str:
 
 def _carried(path: Path, run: set) -> list[str]:
     """The rows of the existing table that this invocation does not run (``run`` holds the
-    (case, series, label) it does), each with the date it was run in its note (the rows that
-    table's own invocation ran get its date): running one case, or some settings of one,
-    leaves the other rows standing."""
+    (case, series, label) it does): running one case, or some settings of one, leaves the
+    other rows standing."""
     if not path.exists():
         return []
-    lines = path.read_text().splitlines()
-    table_date = lines[2].split(",")[0] if len(lines) > 2 else ""
-    rows = []
-    for line in lines:
-        if not (line.startswith("| ") and _cell(line, 0) in CASES) or (_cell(line, 0), _cell(line, 1), _cell(line, 2)) in run:
-            continue
-        cells = line.split("|")
-        note = cells[-2].strip()
-        if "run on " not in note:
-            cells[-2] = " " + "; ".join(x for x in (f"run on {table_date}", note) if x) + " "
-        rows.append("|".join(cells))
-    return rows
+    return [line for line in path.read_text().splitlines() if line.startswith("| ") and _cell(line, 0) in CASES
+            and (_cell(line, 0), _cell(line, 1), _cell(line, 2)) not in run]
 
 
 def _atomic(path: Path, data: bytes):
