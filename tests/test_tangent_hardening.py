@@ -1,7 +1,8 @@
 """Newton's tangent hardening for N = 0 (``solver.tangent_hardening``, model/material.py).
 
 The residual must not depend on it (so Newton converges to the same solution), the
-Jacobian it gives must differ from the consistent tangent (or it does nothing), and after a
+Jacobian it gives must differ from the consistent tangent (or it does nothing) and be the
+derivative of the hardened material's residual about the iterate, and after a
 solve the Jacobian form must be the consistent tangent again (the Taylor test of
 test_unit_cell.py runs on a cell that has just been solved). Runs on the coarse mesh of
 test_unit_cell.py at D = 0.79: a plastic zone under an active contact.
@@ -16,7 +17,17 @@ from test_unit_cell import _plastic_contact_state, second_order_levels, taylor_r
 
 @pytest.fixture(scope="module")
 def cell():
-    return _plastic_contact_state(0.0)
+    c = _plastic_contact_state(0.0)
+    c.solved_du = c.problem.du.x.array.copy()
+    return c
+
+
+def _short_iterate(cell):
+    """du at 0.9 x the solved increment (a residual that is not small), as SNES's vector."""
+    p = cell.problem
+    p.du.x.array[:] = 0.9 * cell.solved_du
+    p.du.x.scatter_forward()
+    return p.du.x.petsc_vec.copy()
 
 
 def _residual_array(cell, x):
@@ -29,12 +40,12 @@ def _residual_array(cell, x):
 def test_residual_does_not_see_the_tangent_hardening(cell):
     """At a plastic contact state the residual with alpha = 0.3 is the residual with
     alpha = 0 to round-off, at an iterate short of the solution (0.9 x the solved
-    increment). Measured: 1.2e-17 against a largest entry of 4.8e-3 (1e-12 of it
-    allowed). Dropping the compensating term (dp / (1 + alpha) alone) moves it by about
-    alpha / (1 + alpha) of the plastic points' stress correction: seen to fail."""
+    increment): the residual form is the one with alpha = 0 (increment._setup_forms).
+    Measured: 0 against a largest entry of 4.8e-3 (1e-12 of it allowed). With the form
+    left with alpha (and q_tr*, which is never filled) seen to fail: the module's own
+    solve fails then."""
     state = cell.problem.state
-    x = cell.problem.du.x.petsc_vec.copy()
-    x.scale(0.9)  # an iterate short of the solved increment: its residual is not small
+    x = _short_iterate(cell)
     r0 = _residual_array(cell, x)
     state.set_tangent_hardening(0.3)
     try:
@@ -54,6 +65,7 @@ def test_the_hardened_tangent_is_not_the_consistent_one(cell):
     with alpha = 0.01 or 1e-3, whose first-order error shows from the 5th and 8th level)
     and 6 with alpha = 0."""
     state = cell.problem.state
+    _short_iterate(cell)
     state.set_tangent_hardening(0.1)
     try:
         hardened = taylor_remainders(cell)
@@ -62,6 +74,51 @@ def test_the_hardened_tangent_is_not_the_consistent_one(cell):
     assert second_order_levels(hardened) < 4, hardened[:-1] / hardened[1:]
     exact = taylor_remainders(cell)
     assert second_order_levels(exact) >= 4, exact[:-1] / exact[1:]
+
+
+def test_the_hardened_tangent_is_the_derivative_of_the_hardened_material(cell):
+    """The Jacobian with alpha = 0.1 is the exact derivative of the residual of a material
+    with the hardening H = 3 mu alpha about the iterate: the residual form with q_tr* a
+    field frozen at the iterate's trial Mises stress, which at the iterate equals the exact
+    residual. So the Jacobian form's replacement of q_tr* by q_tr(du) after
+    differentiation (increment._setup_forms) gives what the module docstring says: the
+    exact dp's value with the hardened slope. Measured at 0.9 x the solved increment:
+    second order over 6 halvings (ratios 3.996-3.999); the hardened residual 2.9e-15 of
+    the exact one's largest entry from it (1e-12 allowed). Seen to fail with the
+    compensating term dropped (dp / (1 + alpha) alone: the residuals apart) and with q_tr*
+    replaced before differentiation (the Jacobian the consistent tangent: no second order
+    against the hardened residual; test_the_hardened_tangent_is_not_the_consistent_one
+    fails too)."""
+    from compaction.compat import PETSc, dolfinx
+
+    p, s = cell.problem, cell.solver
+    st, coll = p.state, p.collocation
+    hardened = dolfinx.fem.form(p._tangent_F)
+
+    def hardened_residual(x, b):
+        x.copy(p.du.x.petsc_vec)
+        p.du.x.scatter_forward()
+        with b.localForm() as b_local:
+            b_local.set(0.0)
+        dolfinx.fem.petsc.assemble_vector(b, hardened)
+        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        dolfinx.fem.petsc.set_bc(b, p.bcs, x, -1.0)
+
+    x = _short_iterate(cell)
+    coll.assign(st.frozen.q_trial_frozen, coll.evaluate(p._q_trial))  # q_tr* frozen at x
+    st.frozen.q_trial_frozen.x.scatter_forward()
+    st.set_tangent_hardening(0.1)
+    try:
+        exact, frozen = _residual_array(cell, x), s.b.duplicate()
+        hardened_residual(x, frozen)
+        scale = np.abs(exact).max()
+        assert np.abs(frozen.array - exact).max() <= 1e-12 * scale, np.abs(frozen.array - exact).max() / scale
+        r = taylor_remainders(cell, residual=hardened_residual)
+    finally:
+        st.set_tangent_hardening(0.0)
+        p.du.x.array[:] = cell.solved_du
+        p.du.x.scatter_forward()
+    assert second_order_levels(r) >= 4, r[:-1] / r[1:]
 
 
 def test_same_increment_same_solution_and_alpha_reset(cell):

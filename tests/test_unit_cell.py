@@ -153,8 +153,9 @@ def _plastic_contact_state(N):
     return cell
 
 
-def taylor_remainders(cell, scale=1e-7, levels=14, corrupt_jacobian=None):
-    """|F(x + e d) - F(x) - e J d| for e = 2^-k, k < ``levels``, at the solved increment x.
+def taylor_remainders(cell, scale=1e-7, levels=14, corrupt_jacobian=None, residual=None):
+    """|F(x + e d) - F(x) - e J d| for e = 2^-k, k < ``levels``, at the solved increment x
+    (F the solver's residual, or ``residual(x, b)``).
 
     d: normal random, ``scale`` R0, zero on the Dirichlet dofs (eliminated) and on every
     cell near a kink (fe_helpers.kink_cells: yield or contact state within reach of the
@@ -162,8 +163,9 @@ def taylor_remainders(cell, scale=1e-7, levels=14, corrupt_jacobian=None):
     counted and must include plastic points and closed contact facets."""
     p, s = cell.problem, cell.solver
     x = p.du.x.petsc_vec.copy()
+    F = residual or (lambda x, b: s._residual(None, x, b))
     b0 = s.b.duplicate()
-    s._residual(None, x, b0)
+    F(x, b0)
     s._jacobian(None, x, s.A, s.A)
     # margins: d moves a node by < 5 scale (normal samples), so a strain by < 5 scale / h
     # with h >= 0.006 and a stress by E 1e3 scale = 0.1 sigma_Y at scale 1e-7 for e = 1:
@@ -180,7 +182,7 @@ def taylor_remainders(cell, scale=1e-7, levels=14, corrupt_jacobian=None):
         xe = x.copy()
         xe.axpy(e, d)
         be = s.b.duplicate()
-        s._residual(None, xe, be)
+        F(xe, be)
         return np.linalg.norm(be.array - b0.array - e * Jd.array)
 
     return np.array([remainder(2.0**-k) for k in range(levels)])

@@ -166,13 +166,21 @@ class IncrementalProblem:
 
     def _setup_state(self) -> None:
         self.state = MaterialState(self.material, self.collocation, self.gdim)
-        self.sigma_expr, self._dp_expr, self._q_trial_expr = self.material.stress(self.du, self.state)
+        sigma, dp, self._q_trial_expr = self.material.stress(self.du, self.state)
+        # N = 0: the stress as Newton's tangent sees it (the hardening factor alpha and the
+        # symbol q_tr*, model.material); everything else - the residual, the commit, the
+        # facet stress, the observers - gets the exact one, alpha = 0, without q_tr*
+        self._tangent_sigma = sigma
+        exact = self.state.exact_return()
+        self.sigma_expr, self._dp_expr = ufl.replace(sigma, exact), ufl.replace(dp, exact)
 
     def _volume_residual(self):
+        """The virtual work of the stress Newton's tangent sees (the exact one but for N = 0
+        while Newton runs, ``_setup_forms``)."""
         du, v = self.du, ufl.TestFunction(self.V)
         self.v = v
         f = relative_deformation_gradient(du)
-        return ufl.inner(self.sigma_expr, spatial_gradient(v, du)) * ufl.det(f) * self.collocation.measure
+        return ufl.inner(self._tangent_sigma, spatial_gradient(v, du)) * ufl.det(f) * self.collocation.measure
 
     def _contact_residual(self):
         """Per plate: the contact terms on the current surface, and the forms that measure
@@ -225,10 +233,17 @@ class IncrementalProblem:
         return F
 
     def _setup_forms(self, F) -> None:
+        """The residual form (exact) and the Jacobian form: the derivative of ``F`` with
+        the symbol q_tr* replaced, *after* differentiation, by the trial Mises stress of the
+        iterate, so that its value is the exact dp's and its slope the hardened one
+        (model.material) - at alpha = 0 the consistent tangent. No field is refreshed for
+        it: q_tr(du) is evaluated inside the Jacobian kernel."""
         gdim, coll = self.gdim, self.collocation
-        self._F = F
-        self.F_form = dolfinx.fem.form(F)
-        self.J_form = dolfinx.fem.form(ufl.derivative(F, self.du, ufl.TrialFunction(self.V)))
+        self._tangent_F = F  # with alpha and q_tr* (tests/test_tangent_hardening.py)
+        self._F = ufl.replace(F, self.state.exact_return())
+        self.F_form = dolfinx.fem.form(self._F)
+        J = ufl.derivative(F, self.du, ufl.TrialFunction(self.V))
+        self.J_form = dolfinx.fem.form(ufl.replace(J, self.state.tangent_trial_stress(self._q_trial_expr)))
         self.area_form = dolfinx.fem.form(1.0 * ufl.dx(domain=self.mesh))
         # the integral of each normal stress over the solid, at the collocation points: the
         # volume-average check of the plate forces (observers.measures, Sigma_m_volume)

@@ -34,9 +34,12 @@ nearly singular in the plastic zone's flow modes and a full Newton step overshoo
 
     dp(u) = (q_tr(u) - sigma_Y) / (3 mu (1 + alpha)) + alpha / (1 + alpha) (q_tr* - sigma_Y) / (3 mu)
 
-with q_tr* the trial Mises stress at the iterate (a field refreshed before every residual
-while alpha > 0, like the frozen fields above). Its value is the exact dp whatever alpha; its slope is
-1 / (3 mu (1 + alpha)), that of a hardening H = 3 mu alpha. The solver sets alpha in
+with q_tr* a symbol for the trial Mises stress at the iterate that UFL differentiates as a
+constant: the Jacobian form is the derivative of this with q_tr* replaced by q_tr(u)
+*after* differentiation (``increment.IncrementalProblem._setup_forms``, ``ufl.replace``),
+so no field has to be refreshed for it, and the residual form is the one with alpha = 0,
+from which q_tr* drops out. The Jacobian's dp thus has the exact value whatever alpha and
+the slope 1 / (3 mu (1 + alpha)), that of a hardening H = 3 mu alpha. The solver sets alpha in
 proportion to the residual relative to the increment's first (``solver.newton``), so the
 flow modes are stiffened while the iterate is far and the tangent becomes the consistent
 one as Newton converges (an inexact Newton whose forcing term falls with the residual,
@@ -157,7 +160,8 @@ class ReturnState:
     dp_frozen: object = None
     flow_frozen: object = None
     slope_frozen: object = None
-    # N = 0: the trial Mises stress at the iterate and the tangent's hardening factor alpha
+    # N = 0: the symbol q_tr* (a function never filled: the Jacobian form replaces it by
+    # q_tr(du), the residual form has alpha = 0) and the tangent's hardening factor alpha
     q_trial_frozen: object = None
     tangent_alpha: object = None
 
@@ -223,13 +227,9 @@ class MaterialState:
         return out
 
     def refresh(self, q_trial_expression) -> None:
-        """The frozen return at the current iterate (N > 0), or the trial Mises stress there
-        (N = 0, for the tangent's hardening factor)."""
+        """The frozen return at the current iterate (N > 0; N = 0 has nothing to refresh:
+        q_tr* is replaced in the Jacobian form, see the module docstring)."""
         coll = self.collocation
-        # at alpha = 0 the N = 0 multiplier does not read q_trial_frozen: no evaluation then
-        # (outside Newton, at each increment's first residual, with Nitsche)
-        if self.frozen.q_trial_frozen is not None and float(self.frozen.tangent_alpha.value) != 0.0:
-            coll.assign(self.frozen.q_trial_frozen, coll.evaluate(q_trial_expression))
         if not self.material.has_frozen_return:
             return
         if self._history is None:
@@ -252,6 +252,20 @@ class MaterialState:
             coll.assign(self.flow_stress, flow)
         coll.assign(self.plastic_strain, p_new)
         self._history = None
+
+    def exact_return(self) -> dict:
+        """``ufl.replace`` map that makes the stress exact: alpha = 0 (N = 0; then q_tr*
+        drops out of the expression). Empty for N > 0."""
+        if self.frozen.tangent_alpha is None:
+            return {}
+        return {self.frozen.tangent_alpha: 0.0}
+
+    def tangent_trial_stress(self, q_trial) -> dict:
+        """``ufl.replace`` map for the Jacobian (applied after differentiation): the symbol
+        q_tr* becomes the trial Mises stress ``q_trial`` of the iterate. Empty for N > 0."""
+        if self.frozen.q_trial_frozen is None:
+            return {}
+        return {self.frozen.q_trial_frozen: q_trial}
 
     def set_tangent_hardening(self, alpha: float) -> None:
         """The factor alpha of Newton's tangent (N = 0; the residual does not depend on it)."""

@@ -5,7 +5,9 @@ compiled dolfinx forms), which is the same on dolfinx 0.9 to 0.11. The residual 
 first refreshes the frozen return-map fields at the iterate (``before_residual``), so every
 residual SNES sees - including those of a line search - is the exact discrete residual.
 The Jacobian is UFL's derivative of that residual: the consistent tangent, plus what the
-problem adds through ``add_jacobian_terms`` (Nitsche's facet stress, ``facet_stress``).
+problem adds through ``add_jacobian_terms`` (Nitsche's facet stress, ``facet_stress``). In
+serial it is assembled into a dolfinx CSR matrix whose arrays the PETSc matrix shares
+(``jacobian_storage``: cheaper than PETSc's insertion, the same matrix).
 
 All solver choices are PETSc options under the prefix ``compaction_`` and can be changed
 from a scene or the command line (``-compaction_snes_linesearch_type bt``).
@@ -36,12 +38,44 @@ DEFAULT_OPTIONS = {
     "ksp_type": "preonly",
     "pc_type": "lu",
     "pc_factor_mat_solver_type": "mumps",
+    # no scaling: MUMPS's default (77) computes one in every numeric factorisation, a sixth
+    # of its time on the default mesh, and the solution is the same to 1e-13
+    # (benchmarks/lu_options.py, results/lu_options.md); Newton's residual is exact anyway
+    "mat_mumps_icntl_8": 0,
 }
 
 # SNES converged/diverged reasons by number, for messages a person can act on
 REASONS = {
     v: k for k, v in vars(PETSc.SNES.ConvergedReason).items() if isinstance(v, int)
 }
+
+
+def jacobian_storage(J_form, comm):
+    """(CSR matrix or None, the Jacobian's PETSc matrix).
+
+    In serial the PETSc matrix is a SeqAIJ made on the arrays of a dolfinx CSR matrix
+    (``BlockMode.expanded``: one row per scalar dof, as PETSc's), so that dolfinx assembles
+    into its own CSR and PETSc reads the values where they are, without MatSetValues: on
+    the default mesh 2.2 ms per Jacobian against 3.0 ms through PETSc's insertion
+    (benchmarks/README.md, the profiles of 2026-12-24), the same matrix to the bit
+    (tests/test_jacobian_storage.py). Under MPI dolfinx's rows (owned and ghost, local
+    column numbers) are not an MPIAIJ's, and the matrix is PETSc's own."""
+    if comm.size > 1:
+        return None, dolfinx.fem.petsc.create_matrix(J_form)
+    csr = dolfinx.fem.create_matrix(J_form, block_mode=dolfinx.la.BlockMode.expanded)
+    n = csr.index_map(0).size_local * csr.block_size[0]
+    indptr, indices = csr.indptr[: n + 1].astype(PETSc.IntType), csr.indices.astype(PETSc.IntType)
+    A = PETSc.Mat().createAIJWithArrays((n, n), (indptr, indices, csr.data), comm=PETSc.COMM_SELF)
+    # what PETSc's own matrix has besides: the block size of the vector components (which
+    # MUMPS's ordering and GAMG's aggregation read; createAIJWithArrays drops its bsize) and
+    # the serial (identity) local-to-global map, so that dolfinx.fem.petsc can assemble
+    # into A as well (tests do)
+    bs = J_form.function_spaces[0].dofmap.index_map_bs
+    A.setBlockSizes(bs, bs)
+    lgmap = PETSc.LGMap().create(np.arange(n // bs, dtype=PETSc.IntType), bsize=bs, comm=PETSc.COMM_SELF)
+    A.setLGMap(lgmap, lgmap)
+    A.assemble()
+    return csr, A
 
 
 @dataclass
@@ -63,7 +97,7 @@ class IncrementSolver:
         self.tangent_hardening = tangent_hardening
         self._solving = False  # alpha is set only while SNES solves
         comm = problem.mesh.comm
-        self.A = dolfinx.fem.petsc.create_matrix(problem.J_form)
+        self._csr, self.A = jacobian_storage(problem.J_form, comm)
         self.b = create_vector(problem.V)
         # SNES's own solution vector. It must not be du's vector: a line search evaluates
         # the residual at trial points, which are copied into du, and would overwrite it.
@@ -99,9 +133,13 @@ class IncrementSolver:
         x.copy(self.problem.du.x.petsc_vec)
         self.problem.du.x.scatter_forward()
         self.problem.before_residual()
-        A.zeroEntries()
-        dolfinx.fem.petsc.assemble_matrix(A, self.problem.J_form, bcs=self.problem.bcs)
-        A.assemble()
+        if self._csr is not None:  # A holds the CSR's arrays (jacobian_storage)
+            self._csr.data[:] = 0.0
+            dolfinx.fem.assemble_matrix(self._csr, self.problem.J_form, bcs=self.problem.bcs)
+        else:
+            A.zeroEntries()
+            dolfinx.fem.petsc.assemble_matrix(A, self.problem.J_form, bcs=self.problem.bcs)
+        A.assemble()  # with the CSR: the values changed under PETSc, so its state moves on and the LU is redone
         # terms UFL cannot see (Nitsche's facet stress: (dF/dS)(dS/du), facet_stress.py)
         extra = getattr(self.problem, "add_jacobian_terms", None)
         if extra is not None:
