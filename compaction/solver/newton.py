@@ -56,23 +56,27 @@ def jacobian_storage(J_form, comm):
     In serial the PETSc matrix is a SeqAIJ made on the arrays of a dolfinx CSR matrix
     (``BlockMode.expanded``: one row per scalar dof, as PETSc's), so that dolfinx assembles
     into its own CSR and PETSc reads the values where they are, without MatSetValues: on
-    the default mesh 2.2 ms per Jacobian against 3.0 ms through PETSc's insertion
+    the default mesh 2.3 ms per Jacobian against 3.0 ms through PETSc's insertion
     (benchmarks/README.md, the profiles of 2026-12-24), the same matrix to the bit
     (tests/test_jacobian_storage.py). Under MPI dolfinx's rows (owned and ghost, local
     column numbers) are not an MPIAIJ's, and the matrix is PETSc's own."""
-    if comm.size > 1:
+    csr = None
+    if comm.size == 1:
+        csr = dolfinx.fem.create_matrix(J_form, block_mode=dolfinx.la.BlockMode.expanded)
+    if csr is None or csr.data.dtype != PETSc.ScalarType:
         return None, dolfinx.fem.petsc.create_matrix(J_form)
-    csr = dolfinx.fem.create_matrix(J_form, block_mode=dolfinx.la.BlockMode.expanded)
     n = csr.index_map(0).size_local * csr.block_size[0]
+    assert len(csr.indptr) == n + 1  # serial: no ghost rows
     indptr, indices = csr.indptr[: n + 1].astype(PETSc.IntType), csr.indices.astype(PETSc.IntType)
-    A = PETSc.Mat().createAIJWithArrays((n, n), (indptr, indices, csr.data), comm=PETSc.COMM_SELF)
+    # on the mesh's communicator (of size 1; a sweep's case may have one of its own)
+    A = PETSc.Mat().createAIJWithArrays((n, n), (indptr, indices, csr.data), comm=comm)
     # what PETSc's own matrix has besides: the block size of the vector components (which
     # MUMPS's ordering and GAMG's aggregation read; createAIJWithArrays drops its bsize) and
     # the serial (identity) local-to-global map, so that dolfinx.fem.petsc can assemble
     # into A as well (tests do)
     bs = J_form.function_spaces[0].dofmap.index_map_bs
     A.setBlockSizes(bs, bs)
-    lgmap = PETSc.LGMap().create(np.arange(n // bs, dtype=PETSc.IntType), bsize=bs, comm=PETSc.COMM_SELF)
+    lgmap = PETSc.LGMap().create(np.arange(n // bs, dtype=PETSc.IntType), bsize=bs, comm=comm)
     A.setLGMap(lgmap, lgmap)
     A.assemble()
     return csr, A
@@ -133,7 +137,7 @@ class IncrementSolver:
         x.copy(self.problem.du.x.petsc_vec)
         self.problem.du.x.scatter_forward()
         self.problem.before_residual()
-        if self._csr is not None:  # A holds the CSR's arrays (jacobian_storage)
+        if self._csr is not None and A.handle == self.A.handle:  # A holds the CSR's arrays (jacobian_storage)
             self._csr.data[:] = 0.0
             dolfinx.fem.assemble_matrix(self._csr, self.problem.J_form, bcs=self.problem.bcs)
         else:
