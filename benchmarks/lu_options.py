@@ -128,12 +128,11 @@ def main():
         else:
             lines.append(f"| {label} | {ms:.2f} | {ms / first:.2f} | {err:.1e} |")
     text = "\n".join(lines) + "\n"
+    from compaction.workshare import atomic_write
+
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    target = out / "lu_options.md"
-    tmp = target.with_name(target.name + ".partial")
-    tmp.write_text(text)
-    os.replace(tmp, target)
+    atomic_write(out / "lu_options.md", text)
     print(text)
 
 

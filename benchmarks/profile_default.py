@@ -128,12 +128,11 @@ def main():
               f"{1e3 * events.get('MatLUFactorNum', (1, 0.0))[1] / max(events.get('MatLUFactorNum', (1, 0))[0], 1):.1f} ms "
               f"factorisation, {1e3 * res_secs / max(res_calls, 1):.1f} ms per residual."]
     text = "\n".join(lines) + "\n"
+    from compaction.workshare import atomic_write
+
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    target = out / f"profile_{args.tag}.md"
-    tmp = target.with_name(target.name + ".partial")
-    tmp.write_text(text)
-    os.replace(tmp, target)
+    atomic_write(out / f"profile_{args.tag}.md", text)
     print(text)
 
 

@@ -3,8 +3,9 @@
 benchmarks/README.md copies the sensitivity tables and quotes changes computed from them;
 docs/fe_model.md quotes the penalty's; benchmarks/README.md quotes the wall times and
 cut-back iterations of accuracy_vs_time.md and README.md the probe's cost. Each quoted
-change is recomputed here from the table file, and the copied rows are compared cell by cell, so that a rerun of a benchmark
-that changes its table fails here until the prose is brought along.
+change is recomputed here from the table file, and the copied rows are compared cell by
+cell, so that a rerun of a benchmark that changes its table fails here until the prose is
+brought along.
 """
 
 from pathlib import Path

@@ -39,3 +39,33 @@ def test_the_switch_is_the_crossover_of_the_table():
     assert m, "the scaling table states no 1-rank crossover"
     crossover = int(m.group(1).replace(",", ""))
     assert abs(linear.ITERATIVE_ABOVE / crossover - 1) < 0.1, (linear.ITERATIVE_ABOVE, crossover)
+
+
+def test_gamg_solver_leaves_no_lu_option_unread():
+    """A GMRES-GAMG increment solver takes the LU defaults of ``IncrementSolver`` (the factor
+    package, MUMPS's ICNTL(8)) out of its prefix of the options database, which PETSc would
+    otherwise list as unused at exit. Seen to fail with only the factor package removed (as
+    before MUMPS's option was a default): '-compaction_gamg_mat_mumps_icntl_8 0' left."""
+    from compaction.compat import PETSc
+    from compaction.scene import Scene, with_changes
+    from compaction.simulation import UnitCell
+    from test_unit_cell import COARSE
+
+    cell = UnitCell(with_changes(Scene(), solver={"linear_solver": "gmres-gamg"}, output={"progress": False},
+                                 mesh=COARSE))
+    try:
+        assert cell.linear_solver == "gmres-gamg"
+        prefix = linear.PREFIXES["gmres-gamg"]
+        left = [k for k in PETSc.Options().getAll() if k.startswith(prefix + "pc_factor_") or k.startswith(prefix + "mat_mumps_")]
+        assert left == [], left
+        # set the preconditioner up once, so that GAMG reads its own options (its levels'
+        # are read then), as a solve would
+        s = cell.solver
+        x = s.x.duplicate()
+        x.set(0.0)
+        s._jacobian(None, x, s.A, s.A)
+        ksp = s.snes.getKSP()
+        ksp.setOperators(s.A)
+        ksp.setUp()
+    finally:
+        cell.destroy()

@@ -125,9 +125,11 @@ def increment_solver(problem, kind: str, options: dict, tangent_hardening: float
     prefix = PREFIXES[kind]
     solver = IncrementSolver(problem, {**petsc_options(kind), **options}, prefix=prefix,
                              tangent_hardening=tangent_hardening)
-    # IncrementSolver's LU defaults that GAMG does not read: out of the database, or PETSc
-    # lists them as unused at exit
-    for key in ("pc_factor_mat_solver_type",):
+    # IncrementSolver's LU defaults that GAMG does not read (the factor package, MUMPS's
+    # settings): out of the database, or PETSc lists them as unused at exit
+    from compaction.solver.newton import DEFAULT_OPTIONS
+
+    for key in (k for k in DEFAULT_OPTIONS if k.startswith(("pc_factor_", "mat_mumps_"))):
         if key not in options:
             PETSc.Options().delValue(prefix + key)
     configure(solver, problem, kind)
