@@ -2,6 +2,7 @@
 
     .venv/bin/python benchmarks/lu_options.py                  # default scene at D = 0.80
     .venv/bin/python benchmarks/lu_options.py --D 0.90 --repeat 40
+    .venv/bin/python benchmarks/lu_options.py --mesh-size 0.0125 --repeat 10   # -> lu_options_size0.0125.md
 
 Runs the default scene (or a scene file) to D, assembles the Jacobian of the next
 increment's first Newton iterate, and times the numeric factorisation (the symbolic one
@@ -9,7 +10,8 @@ done once before, as in Newton) for each variant: the median over ``--repeat``
 refactorisations of the same matrix. Each variant's solution of one random right-hand
 side is compared with the first variant's (the code's default), so that a faster option
 that factors less accurately shows. Variants whose package this PETSc lacks are listed
-as such. Writes benchmarks/results/lu_options.md (atomically) and prints it.
+as such. Writes benchmarks/results/lu_options.md (lu_options_size<h>.md with --mesh-size;
+atomically) and prints it.
 """
 
 from __future__ import annotations
@@ -34,6 +36,8 @@ VARIANTS = [
     ("MUMPS, AMF ordering (ICNTL(7) = 2)", "mumps", {"mat_mumps_icntl_7": 2}),
     ("MUMPS, SCOTCH ordering (ICNTL(7) = 3)", "mumps", {"mat_mumps_icntl_7": 3}),
     ("MUMPS, QAMD ordering (ICNTL(7) = 6)", "mumps", {"mat_mumps_icntl_7": 6}),
+    ("MUMPS, block low-rank fronts (ICNTL(35) = 2, CNTL(7) = 1e-9)", "mumps",
+     {"mat_mumps_icntl_35": 2, "mat_mumps_cntl_7": 1e-9}),
     ("PETSc's own LU, nested dissection", "petsc", {"pc_factor_mat_ordering_type": "nd"}),
     ("SuperLU_dist", "superlu_dist", {}),
     ("SuperLU", "superlu", {}),
@@ -47,6 +51,7 @@ def main():
     ap.add_argument("scene", nargs="?", help="scene TOML (default: the built-in default scene)")
     ap.add_argument("--D", type=float, default=0.80)
     ap.add_argument("--repeat", type=int, default=30)
+    ap.add_argument("--mesh-size", type=float, help="mesh.size (element size on the free surface / R0)")
     ap.add_argument("--out", default=str(HERE / "results"))
     args = ap.parse_args()
 
@@ -58,8 +63,10 @@ def main():
     from compaction.solver.newton import DEFAULT_OPTIONS
     from compaction.strain_path import compaction_path
 
-    scene = edit(load_scene(args.scene) if args.scene else Scene(),
-                 {"output.progress": False, "path.target_density": args.D})
+    edits = {"output.progress": False, "path.target_density": args.D}
+    if args.mesh_size is not None:
+        edits["mesh.size"] = args.mesh_size
+    scene = edit(load_scene(args.scene) if args.scene else Scene(), edits)
     cell = UnitCell(scene)
     path, t_end = compaction_path(scene)
     advance(cell, path, t_end, step_control(scene))
@@ -114,7 +121,8 @@ def main():
     versions = software_versions()
     n = A.getSize()[0]
     lines = [f"# LU factorisation of the Jacobian ({time.strftime('%Y-%m-%d')})", "",
-             f"Scene: {scene.name} at D = {args.D} (the next increment's first iterate), {n} unknowns, "
+             f"Scene: {scene.name}, mesh.size {scene.mesh.size:g}, at D = {args.D} (the next increment's "
+             f"first iterate), {n} unknowns, "
              f"{int(A.getInfo()['nz_used'])} nonzeros; {os.uname().nodename}, {os.cpu_count()} cores, "
              f"load average {os.getloadavg()[0]:.1f} at the end; dolfinx {versions['dolfinx']}, "
              f"PETSc {versions['petsc']}. Median of {args.repeat} numeric factorisations each; the "
@@ -132,7 +140,8 @@ def main():
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    atomic_write(out / "lu_options.md", text)
+    name = "lu_options.md" if args.mesh_size is None else f"lu_options_size{args.mesh_size:g}.md"
+    atomic_write(out / name, text)
     print(text)
 
 

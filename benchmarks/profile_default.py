@@ -2,6 +2,7 @@
 
     .venv/bin/python benchmarks/profile_default.py                 # the default scene
     .venv/bin/python benchmarks/profile_default.py --D 0.85 --N 0.3
+    .venv/bin/python benchmarks/profile_default.py --D 0.80 --mesh-size 0.0125 --tag size0.0125_D0.80
 
 Runs the scene in this process twice: once to compile the forms into the JIT cache (its
 wall time is reported as "first run"), then profiled. The table splits the profiled run's
@@ -53,6 +54,7 @@ def main():
     ap.add_argument("scene", nargs="?", help="scene TOML (default: the built-in default scene)")
     ap.add_argument("--D", type=float)
     ap.add_argument("--N", type=float)
+    ap.add_argument("--mesh-size", type=float, help="mesh.size (element size on the free surface / R0)")
     ap.add_argument("--tag", default="default")
     ap.add_argument("--out", default=str(HERE / "results"))
     args = ap.parse_args()
@@ -67,6 +69,8 @@ def main():
         edits["path.target_density"] = args.D
     if args.N is not None:
         edits["material.N"] = args.N
+    if args.mesh_size is not None:
+        edits["mesh.size"] = args.mesh_size
     scene = edit(scene, edits)
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -114,7 +118,7 @@ def main():
 
     versions = software_versions()
     lines = [f"# Profile of `{args.tag}` ({time.strftime('%Y-%m-%d')})", "",
-             f"Scene: {scene.name}, to D = {scene.path.target_density}; {os.uname().nodename}, "
+             f"Scene: {scene.name}, mesh.size {scene.mesh.size:g}, to D = {scene.path.target_density}; {os.uname().nodename}, "
              f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at the end; "
              f"dolfinx {versions['dolfinx']}, PETSc {versions['petsc']}.", "",
              f"First run (forms compiled into the JIT cache if not there): {t_first:.1f} s. "

@@ -105,8 +105,8 @@ def test_the_hardened_tangent_is_the_derivative_of_the_hardened_material(cell):
         dolfinx.fem.petsc.set_bc(b, p.bcs, x, -1.0)
 
     x = _short_iterate(cell)
-    coll.assign(st.frozen.q_trial_frozen, coll.evaluate(p._q_trial))  # q_tr* frozen at x
-    st.frozen.q_trial_frozen.x.scatter_forward()
+    coll.assign(st.frozen.q_trial_symbol, coll.evaluate(p._q_trial))  # q_tr* frozen at x
+    st.frozen.q_trial_symbol.x.scatter_forward()
     st.set_tangent_hardening(0.1)
     try:
         exact, frozen = _residual_array(cell, x), s.b.duplicate()

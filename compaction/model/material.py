@@ -162,7 +162,7 @@ class ReturnState:
     slope_frozen: object = None
     # N = 0: the symbol q_tr* (a function never filled: the Jacobian form replaces it by
     # q_tr(du), the residual form has alpha = 0) and the tangent's hardening factor alpha
-    q_trial_frozen: object = None
+    q_trial_symbol: object = None
     tangent_alpha: object = None
 
 
@@ -175,7 +175,7 @@ def plastic_increment(q_trial, state: ReturnState, material: J2Material):
         dp = (q_trial - law.sigma_Y) / (3.0 * mu)
         if state.tangent_alpha is not None:  # the same value, a stiffer slope (module docstring)
             a = state.tangent_alpha
-            dp = dp / (1.0 + a) + a / (1.0 + a) * (state.q_trial_frozen - law.sigma_Y) / (3.0 * mu)
+            dp = dp / (1.0 + a) + a / (1.0 + a) * (state.q_trial_symbol - law.sigma_Y) / (3.0 * mu)
     else:
         H = state.slope_frozen
         dp = (q_trial - state.flow_frozen + H * state.dp_frozen) / (3.0 * mu + H)
@@ -214,7 +214,7 @@ class MaterialState:
             self.frozen.flow_frozen = dolfinx.fem.Function(Q)
             self.frozen.slope_frozen = dolfinx.fem.Function(Q)
         if material.has_tangent_hardening:
-            self.frozen.q_trial_frozen = dolfinx.fem.Function(Q)
+            self.frozen.q_trial_symbol = dolfinx.fem.Function(Q)
             self.frozen.tangent_alpha = dolfinx.fem.Constant(coll.mesh, 0.0)
         self._history = None  # (p_n, flow_n) at the points, cached during an increment
 
@@ -263,9 +263,9 @@ class MaterialState:
     def tangent_trial_stress(self, q_trial) -> dict:
         """``ufl.replace`` map for the Jacobian (applied after differentiation): the symbol
         q_tr* becomes the trial Mises stress ``q_trial`` of the iterate. Empty for N > 0."""
-        if self.frozen.q_trial_frozen is None:
+        if self.frozen.q_trial_symbol is None:
             return {}
-        return {self.frozen.q_trial_frozen: q_trial}
+        return {self.frozen.q_trial_symbol: q_trial}
 
     def set_tangent_hardening(self, alpha: float) -> None:
         """The factor alpha of Newton's tangent (N = 0; the residual does not depend on it)."""

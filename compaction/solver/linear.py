@@ -47,8 +47,6 @@ ITERATIVE_ABOVE = 460_000
 #: relative tolerance of each Krylov solve (on the preconditioned residual)
 KRYLOV_RTOL = 1e-8
 
-LU_OPTIONS = {"ksp_type": "preonly", "pc_type": "lu", "pc_factor_mat_solver_type": "mumps"}
-
 GAMG_OPTIONS = {
     "ksp_type": "gmres",
     "ksp_gmres_restart": 150,
@@ -73,10 +71,6 @@ def choose(choice: str, gdim: int, dofs: int) -> str:
     if choice != "auto":
         return choice
     return "gmres-gamg" if gdim == 3 and dofs > ITERATIVE_ABOVE else "lu"
-
-
-def petsc_options(kind: str) -> dict:
-    return dict(GAMG_OPTIONS if kind == "gmres-gamg" else LU_OPTIONS)
 
 
 def rigid_body_modes(V) -> PETSc.NullSpace:
@@ -123,7 +117,7 @@ def increment_solver(problem, kind: str, options: dict, tangent_hardening: float
     if kind == "lu":  # IncrementSolver's defaults are LU: nothing added
         return IncrementSolver(problem, options, tangent_hardening=tangent_hardening)
     prefix = PREFIXES[kind]
-    solver = IncrementSolver(problem, {**petsc_options(kind), **options}, prefix=prefix,
+    solver = IncrementSolver(problem, {**GAMG_OPTIONS, **options}, prefix=prefix,
                              tangent_hardening=tangent_hardening)
     # IncrementSolver's LU defaults that GAMG does not read (the factor package, MUMPS's
     # settings): out of the database, or PETSc lists them as unused at exit
