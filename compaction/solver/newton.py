@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from compaction.compat import PETSc, create_vector, dolfinx
+from compaction.solver.memory import keep_freed_memory
 
 DEFAULT_OPTIONS = {
     "snes_type": "newtonls",
@@ -99,6 +100,7 @@ class IncrementSolver:
                  tangent_hardening: float = 0.0):
         self.problem = problem
         self.tangent_hardening = tangent_hardening
+        keep_freed_memory()  # every factorisation reuses the last one's pages (solver.memory)
         self._solving = False  # alpha is set only while SNES solves
         comm = problem.mesh.comm
         self._csr, self.A = jacobian_storage(problem.J_form, comm)

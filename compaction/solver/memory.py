@@ -1,0 +1,53 @@
+"""Keep the memory each LU factorisation frees in the process, for the next one.
+
+MUMPS allocates its factors and workspace afresh in every numeric factorisation and frees
+them at the next. glibc's malloc serves a block above its mmap threshold (which adapts up
+to 32 MB) with newly mapped pages and unmaps it when it is freed, so once the factors
+outgrow that threshold every Newton iteration pays the kernel for zeroing and mapping
+tens of megabytes again. Measured on the 0.0125 mesh (26,640 unknowns) to D = 0.80,
+serial: 76.1 s, 16.6 s of it in the kernel, against 55.9 s and 0.2 s with malloc told
+to keep the memory (benchmarks/README.md, "What one mesh halving costs").
+
+``keep_freed_memory`` tells it so, through ``mallopt``: no block from mmap
+(M_MMAP_MAX = 0), and the freed top of the heap kept instead of trimmed
+(M_TRIM_THRESHOLD), so the next factorisation reuses the pages the last one touched. The
+process's resident memory then stays at its peak instead of falling between
+factorisations; the peak is the same. glibc only (Linux); elsewhere it does nothing.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+
+#: mallopt parameters of glibc's malloc.h
+M_TRIM_THRESHOLD, M_MMAP_MAX = -1, -4
+#: freed heap top kept up to this (bytes; mallopt takes an int, so 2 GiB at most)
+TRIM_THRESHOLD = 2**31 - 1
+
+_done = False
+
+
+def _glibc():
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        libc.mallopt  # noqa: B018 - absent outside glibc
+        return libc
+    except (OSError, AttributeError):
+        return None
+
+
+def keep_freed_memory() -> bool:
+    """Have malloc keep freed memory for reuse (see module docstring); once per process.
+    True if it took effect (glibc), False elsewhere."""
+    global _done
+    if _done:
+        return True
+    libc = _glibc()
+    if libc is None:
+        return False
+    libc.mallopt.argtypes = [ctypes.c_int, ctypes.c_int]
+    ok = libc.mallopt(M_MMAP_MAX, 0) == 1
+    ok = libc.mallopt(M_TRIM_THRESHOLD, TRIM_THRESHOLD) == 1 and ok
+    _done = ok
+    return ok
