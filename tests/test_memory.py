@@ -2,7 +2,7 @@
 
 What it guards: with glibc's default, a block above the mmap threshold (at most 32 MB) is
 mapped afresh and unmapped on free, so every factorisation of a large Jacobian pays the
-kernel for its pages again (76.1 s against 55.9 s on the 0.0125 mesh to D = 0.80,
+kernel for its pages again (70.5 s against 55.0 s on the 0.0125 mesh to D = 0.80,
 benchmarks/README.md). After ``keep_freed_memory`` a large block must come from the heap
 (mallinfo2's bytes in mmapped blocks do not grow) and be reused once freed (the heap does
 not shrink back)."""

@@ -5,8 +5,9 @@ them at the next. glibc's malloc serves a block above its mmap threshold (which 
 to 32 MB) with newly mapped pages and unmaps it when it is freed, so once the factors
 outgrow that threshold every Newton iteration pays the kernel for zeroing and mapping
 tens of megabytes again. Measured on the 0.0125 mesh (26,640 unknowns) to D = 0.80,
-serial: 76.1 s, 16.6 s of it in the kernel, against 55.9 s and 0.2 s with malloc told
-to keep the memory (benchmarks/README.md, "What one mesh halving costs").
+serial: 70.5 s, 15.4 s of it in the kernel, against 55.0 s and 0.2 s with malloc told
+to keep the memory; the default mesh's factors stay below the threshold and its run
+takes the same time (benchmarks/README.md, the candidates row "LU workspace kept").
 
 ``keep_freed_memory`` tells it so, through ``mallopt``: no block from mmap
 (M_MMAP_MAX = 0), and the freed top of the heap kept instead of trimmed
