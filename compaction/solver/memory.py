@@ -10,10 +10,11 @@ to keep the memory; the default mesh's factors stay below the threshold and its 
 takes the same time (benchmarks/README.md, the candidates row "LU workspace kept").
 
 ``keep_freed_memory`` tells it so, through ``mallopt``: no block from mmap
-(M_MMAP_MAX = 0), and the freed top of the heap kept instead of trimmed
-(M_TRIM_THRESHOLD), so the next factorisation reuses the pages the last one touched. The
-process's resident memory then stays at its peak instead of falling between
-factorisations; the peak is the same. glibc only (Linux); elsewhere it does nothing.
+(M_MMAP_MAX = 0; should the heap not grow, glibc still falls back to mmap), and the
+freed top of the heap kept instead of trimmed (M_TRIM_THRESHOLD = -1), so the next
+factorisation reuses the pages the last one touched. The process's resident memory then
+stays at its peak instead of falling between factorisations; the peak is the same. glibc
+only (Linux); elsewhere it does nothing.
 """
 
 from __future__ import annotations
@@ -23,8 +24,10 @@ import ctypes.util
 
 #: mallopt parameters of glibc's malloc.h
 M_TRIM_THRESHOLD, M_MMAP_MAX = -1, -4
-#: freed heap top kept up to this (bytes; mallopt takes an int, so 2 GiB at most)
-TRIM_THRESHOLD = 2**31 - 1
+#: -1: the freed top of the heap is never given back (mallopt(3): "Setting
+#: M_TRIM_THRESHOLD to -1 disables trimming completely"; a positive int would stop at 2 GiB,
+#: less than a large 3D factorisation)
+TRIM_THRESHOLD = -1
 
 _done = False
 
