@@ -118,7 +118,8 @@ def main():
 
     versions = software_versions()
     lines = [f"# Profile of `{args.tag}` ({time.strftime('%Y-%m-%d')})", "",
-             f"Scene: {scene.name}, mesh.size {scene.mesh.size:g}, to D = {scene.path.target_density}; {os.uname().nodename}, "
+             f"Scene: {scene.name}, mesh.size {scene.mesh.size:g}, to D = {scene.path.target_density}; "
+             f"{os.uname().nodename}, "
              f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at the end; "
              f"dolfinx {versions['dolfinx']}, PETSc {versions['petsc']}.", "",
              f"First run (forms compiled into the JIT cache if not there): {t_first:.1f} s. "
