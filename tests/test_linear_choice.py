@@ -58,8 +58,8 @@ def test_gamg_solver_leaves_no_lu_option_unread():
         prefix = linear.PREFIXES["gmres-gamg"]
         left = [k for k in PETSc.Options().getAll() if k.startswith(prefix + "pc_factor_") or k.startswith(prefix + "mat_mumps_")]
         assert left == [], left
-        # set the preconditioner up once, so that GAMG reads its own options (its levels'
-        # are read then), as a solve would
+        # not a check (that is above): the preconditioner set up once, as a solve would, so
+        # that GAMG reads its levels' options and PETSc lists none of them unused at exit
         s = cell.solver
         x = s.x.duplicate()
         x.set(0.0)

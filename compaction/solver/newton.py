@@ -68,7 +68,7 @@ def jacobian_storage(J_form, comm):
         return None, dolfinx.fem.petsc.create_matrix(J_form)
     n = csr.index_map(0).size_local * csr.block_size[0]
     assert len(csr.indptr) == n + 1  # serial: no ghost rows
-    indptr, indices = csr.indptr[: n + 1].astype(PETSc.IntType), csr.indices.astype(PETSc.IntType)
+    indptr, indices = csr.indptr.astype(PETSc.IntType), csr.indices.astype(PETSc.IntType)
     # on the mesh's communicator (of size 1; a sweep's case may have one of its own)
     A = PETSc.Mat().createAIJWithArrays((n, n), (indptr, indices, csr.data), comm=comm)
     # what PETSc's own matrix has besides: the block size of the vector components (which
