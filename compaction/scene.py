@@ -139,6 +139,12 @@ class SolverSpec:
     # 2414 against 2976 Newton iterations on the default scene (benchmarks/README.md).
     # With penalty contact only (``newton_tangent_hardening``)
     tangent_hardening: float = 0.005
+    # after a step the line search cut, the next Newton iteration solves with the last
+    # Jacobian's LU, at most this many iterations in a row (0: a new Jacobian every
+    # iteration); the converged answer is the same to the force tolerance
+    # (compaction.solver.newton; benchmarks/README.md). The square array at N = 0 with
+    # penalty contact only (``newton_factorisation_reuse``)
+    factorisation_reuse: int = 2
 
 
 @dataclass(frozen=True)
@@ -262,6 +268,8 @@ def validate(scene: Scene) -> Scene:
     else:
         _check(s.quadrature_degree in (0, 1, 2, 4), "solver.quadrature_degree", s.quadrature_degree, "0 (auto), 1, 2 or 4")
     _check(0.0 <= s.tangent_hardening <= 1.0, "solver.tangent_hardening", s.tangent_hardening, "[0, 1]")
+    _check(isinstance(s.factorisation_reuse, int) and 0 <= s.factorisation_reuse <= 10, "solver.factorisation_reuse",
+           s.factorisation_reuse, "an integer in [0, 10]")
     _check(s.linear_solver in LINEAR_SOLVERS, "solver.linear_solver", s.linear_solver, f"one of {list(LINEAR_SOLVERS)}")
     _check(o.fields in ("none", "every", "densities"), "output.fields", o.fields, "'none', 'every' or 'densities'")
     _check(o.every >= 1, "output.every", o.every, ">= 1")
@@ -276,6 +284,21 @@ def newton_tangent_hardening(scene) -> float:
     differ from the serial one's (52 increments and 6 cut-backs against 48 and 3,
     tests/test_mpi.py, 2026-12-24): round-off decides its stalled attempts, as for skew."""
     return scene.solver.tangent_hardening if scene.contact.variant == "penalty" else 0.0
+
+
+def newton_factorisation_reuse(scene) -> int:
+    """``solver.factorisation_reuse`` where it was measured to pay: the square array, N = 0,
+    penalty contact (hydrostatic 0.82 of the time without it, closed-die 0.77, the 0.0125
+    mesh 0.82; benchmarks/README.md); elsewhere 0, a new Jacobian every iteration. With
+    hardening (hydrostatic N = 0.3, the default mesh) it took 23.0 against 20.5 s (1250
+    against 1063 Newton iterations). With Nitsche, the closed-die increment of
+    tests/test_nitsche_plastic.py (N = 0, D = 0.795) ran to its 40 iterations with it and
+    converges in 10 without. The hexagonal and sphere cells have not been timed with it
+    (on the sphere's wedge it moves the steps, and the contact pressure's window mean of
+    tests/test_spheres.py from 2.99 to 3.02)."""
+    measured = (scene.array.kind == "square" and scene.contact.variant == "penalty"
+                and scene.material.N == 0.0)
+    return scene.solver.factorisation_reuse if measured else 0
 
 
 # --------------------------------------------------------------------------- arrays (issue 11)
@@ -297,7 +320,8 @@ ARRAY_CELLS = {
 #: square-array scene is what it was before (a finished sweep case, recognised by its
 #: scene text, stays finished)
 OMITTED_WHEN_DEFAULT = {("array", "kind"): "square", ("solver", "linear_solver"): SolverSpec.linear_solver,
-                        ("solver", "tangent_hardening"): SolverSpec.tangent_hardening}
+                        ("solver", "tangent_hardening"): SolverSpec.tangent_hardening,
+                        ("solver", "factorisation_reuse"): SolverSpec.factorisation_reuse}
 
 #: mesh.size on the cubic array of spheres (units of R0). Octant dofs at contact_ratio 0.25:
 #: 3.7k, 9.3k, 17.8k at sizes 0.2, 0.13, 0.1 (benchmarks/results/scaling_3d.md), about

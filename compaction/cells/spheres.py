@@ -34,7 +34,7 @@ from compaction.model.increment import (
 from compaction.model.material import J2Material
 from compaction.observers.measures3d import COLUMNS_3D, SurfaceNodes3, sphere_measures
 from compaction.observers.quality import MeshQuality, check_state
-from compaction.scene import NITSCHE_VARIANTS, Scene, newton_tangent_hardening, validate
+from compaction.scene import NITSCHE_VARIANTS, Scene, newton_factorisation_reuse, newton_tangent_hardening, validate
 from compaction.solver import linear
 
 # Physical surface tags of sphere_cell.geo
@@ -79,7 +79,8 @@ def increment_solver(scene: Scene, problem, force_scale: float):
     kind = linear.choose(s.linear_solver, problem.gdim, dofs)
     options = {"snes_linesearch_type": s.linesearch, "snes_max_it": s.max_iterations,
                "snes_atol": s.force_tolerance * force_scale, **s.petsc}
-    return linear.increment_solver(problem, kind, options, newton_tangent_hardening(scene)), kind
+    return linear.increment_solver(problem, kind, options, newton_tangent_hardening(scene),
+                                   newton_factorisation_reuse(scene)), kind
 
 
 class SphereCell:

@@ -108,14 +108,17 @@ def rigid_body_modes(V) -> PETSc.NullSpace:
 PREFIXES = {"lu": "compaction_", "gmres-gamg": "compaction_gamg_"}
 
 
-def increment_solver(problem, kind: str, options: dict, tangent_hardening: float = 0.0):
+def increment_solver(problem, kind: str, options: dict, tangent_hardening: float = 0.0,
+                     factorisation_reuse: int = 0):
     """The ``IncrementSolver`` of ``problem`` with the linear solver ``kind`` ("lu" or
     "gmres-gamg") under the Newton ``options`` (which may override the linear ones), and
-    Newton's ``tangent_hardening`` (``solver.newton``)."""
+    Newton's ``tangent_hardening`` and ``factorisation_reuse`` (``solver.newton``; the
+    latter with LU only)."""
     from compaction.solver.newton import IncrementSolver
 
     if kind == "lu":  # IncrementSolver's defaults are LU: nothing added
-        return IncrementSolver(problem, options, tangent_hardening=tangent_hardening)
+        return IncrementSolver(problem, options, tangent_hardening=tangent_hardening,
+                               factorisation_reuse=factorisation_reuse)
     prefix = PREFIXES[kind]
     solver = IncrementSolver(problem, {**GAMG_OPTIONS, **options}, prefix=prefix,
                              tangent_hardening=tangent_hardening)

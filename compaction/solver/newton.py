@@ -18,6 +18,15 @@ min(1, |F| / |F_0|) (|F_0| the residual at the increment's start; ``model.materi
 which the residual does not see. Newton thus converges to the same solution; the flow
 modes, which have no stiffness in the consistent tangent, no longer overshoot by as much
 (default scene: 2414 against 2976 Newton iterations, benchmarks/README.md).
+
+After a step the line search cut, the next iteration solves with the last Jacobian's LU
+(``factorisation_reuse`` iterations in a row at most; ``_keeps_factorisation``): the long
+increments are plateaus of cut steps, along which the iterate moves by a fraction of a
+step and the Jacobian changes little, and a triangular solve costs a fifth of an
+assembly and a factorisation. After a full step the Jacobian is always new. If the line
+search finds no decrease along a reused LU's step, Newton goes on from the last accepted
+iterate with a new Jacobian. The solution is the same to the force tolerance
+(tests/test_factorisation_reuse.py); the time is in benchmarks/README.md.
 """
 
 from __future__ import annotations
@@ -97,9 +106,12 @@ class SolveResult:
 
 class IncrementSolver:
     def __init__(self, problem, options: dict | None = None, prefix: str = "compaction_",
-                 tangent_hardening: float = 0.0):
+                 tangent_hardening: float = 0.0, factorisation_reuse: int = 0):
         self.problem = problem
         self.tangent_hardening = tangent_hardening
+        self.factorisation_reuse = factorisation_reuse
+        self._x_previous = None  # the iterate of the last Jacobian call (factorisation_reuse)
+        self._reused = 0  # iterations in a row on the last factorisation
         keep_freed_memory()  # every factorisation reuses the last one's pages (solver.memory)
         self._solving = False  # alpha is set only while SNES solves
         comm = problem.mesh.comm
@@ -131,7 +143,36 @@ class IncrementSolver:
         b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
         dolfinx.fem.petsc.set_bc(b, self.problem.bcs, x, -1.0)
 
+    def _keeps_factorisation(self, snes, x) -> bool:
+        """Whether this Newton iteration solves with the last Jacobian and its LU.
+
+        Yes after a step the line search cut (|x_k - x_k-1| < |Y|, Y the full Newton step,
+        which SNES keeps unscaled) if fewer than ``factorisation_reuse`` iterations in a row
+        have reused it: a cut step moved the iterate by a fraction of a step that the
+        line search found too long, so the Jacobian there differs little from the last
+        one, and a plateau of cut steps (benchmarks/README.md, "What the line search
+        meets") costs triangular solves instead of factorisations. After a full step the
+        Jacobian is always new, so the terminal convergence stays Newton's."""
+        if self.factorisation_reuse <= 0 or snes is None:
+            return False
+        first = snes.getIterationNumber() == 0 or self._x_previous is None
+        cut = False
+        if not first:
+            full = snes.getSolutionUpdate().norm()
+            self._x_previous.aypx(-1.0, x)  # x - x_previous
+            cut = self._x_previous.norm() < 0.99 * full
+        if self._x_previous is None:
+            self._x_previous = x.duplicate()
+        x.copy(self._x_previous)
+        if cut and self._reused < self.factorisation_reuse:
+            self._reused += 1
+            return True
+        self._reused = 0
+        return False
+
     def _jacobian(self, snes, x, A, P):
+        if self._keeps_factorisation(snes, x):
+            return  # A unchanged: its state does not move on, so PETSc keeps the LU
         if self.tangent_hardening > 0.0 and self._solving and self._norms:  # the monitor has |F(x)|
             ratio = self._norms[-1] / self._norms[0] if self._norms[0] > 0.0 else 0.0
             self._set_tangent_hardening(self.tangent_hardening * min(1.0, ratio))
@@ -174,20 +215,40 @@ class IncrementSolver:
         du = self.problem.du
         du.x.petsc_vec.copy(self.x)
         self._solving = True
+        self._reused = 0
         try:
             self.snes.solve(None, self.x)
+            iterations = self.snes.getIterationNumber()
+            reason = self.snes.getConvergedReason()
+            if reason == PETSc.SNES.ConvergedReason.DIVERGED_LINE_SEARCH and self._reused > 0:
+                # the line search found no decrease along a step of the reused LU: go on
+                # from the last accepted iterate (where SNES left x) with a new Jacobian,
+                # within the same iteration budget
+                rtol, atol, stol, max_it = self.snes.getTolerances()
+                self.snes.setTolerances(max_it=max(max_it - iterations, 1))
+                self._x_previous.destroy()
+                self._x_previous, self._reused = None, 0
+                known = len(self._norms)
+                try:
+                    self.snes.solve(None, self.x)
+                finally:
+                    self.snes.setTolerances(max_it=max_it)
+                del self._norms[known : known + 1]  # the restart's |F| at its start: known already
+                iterations += self.snes.getIterationNumber()
+                reason = self.snes.getConvergedReason()
         finally:  # outside Newton the Jacobian form is the consistent tangent
             self._solving = False
             self._set_tangent_hardening(0.0)
         self.x.copy(du.x.petsc_vec)
         du.x.scatter_forward()
-        reason = self.snes.getConvergedReason()
         norms = list(self._norms)
         if not all(np.isfinite(norms)):
             reason = min(reason, -4)  # a NaN residual never counts as converged
-        return SolveResult(reason > 0, reason, self.snes.getIterationNumber(), norms)
+        return SolveResult(reason > 0, reason, iterations, norms)
 
     def destroy(self):
+        if self._x_previous is not None:
+            self._x_previous.destroy()
         self.snes.destroy()
         self.A.destroy()
         self.b.destroy()

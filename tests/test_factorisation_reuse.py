@@ -1,0 +1,104 @@
+"""Newton reuses the last LU after a step the line search cut (``solver.factorisation_reuse``,
+compaction/solver/newton.py).
+
+On a plastic contact increment (the coarse eighth cell at D = 0.79, then a step of 2e-4 in
+the path parameter, solved from du = 0) the solve with the reuse must reuse the LU,
+only in iterations that follow a cut step, at most ``factorisation_reuse`` times in a row,
+and converge to the solution of the solve without it, to what the force tolerance leaves
+undetermined.
+"""
+
+import numpy as np
+import pytest
+
+from compaction.compat import PETSc
+from compaction.scene import Scene, newton_factorisation_reuse, with_changes
+from compaction.simulation import UnitCell, advance, step_control
+from compaction.strain_path import compaction_path
+from test_unit_cell import COARSE
+
+STEP = 2e-4
+
+
+@pytest.fixture(scope="module")
+def cell():
+    c = UnitCell(with_changes(Scene(), path={"target_density": 0.79}, output={"progress": False}, mesh=COARSE))
+    path, t_end = compaction_path(c.scene)
+    advance(c, path, t_end, step_control(c.scene))
+    c.move_plates(path, t_end + STEP)
+    c.start = c.problem.checkpoint()
+    PETSc.Log.begin()  # to count MUMPS's numeric factorisations
+    yield c
+    c.destroy()
+
+
+def _solve(cell, reuse):
+    """Solve the increment from the same start with ``reuse``; the Jacobian calls as
+    (iteration, step fraction of the last step, kept the LU), the result, du and the
+    number of numeric factorisations."""
+    s, p = cell.solver, cell.problem
+    p.restore(cell.start)
+    p.du.x.array[:] = 0.0
+    p.apply_dirichlet()
+    s.factorisation_reuse = reuse
+    calls, last = [], {}
+    keeps = s._keeps_factorisation
+
+    def watched(snes, x):
+        k = snes.getIterationNumber()
+        fraction = None
+        if k > 0 and "x" in last:
+            d = x.copy()
+            d.axpy(-1.0, last["x"])
+            fraction = d.norm() / snes.getSolutionUpdate().norm()
+            d.destroy()
+        last["x"] = x.copy()
+        kept = keeps(snes, x)
+        calls.append((k, fraction, kept))
+        return kept
+
+    s._keeps_factorisation = watched
+    factorisations = PETSc.Log.Event("MatLUFactorNum")
+    before = factorisations.getPerfInfo()["count"]
+    try:
+        result = s.solve()
+    finally:
+        del s._keeps_factorisation
+        s.factorisation_reuse = newton_factorisation_reuse(cell.scene)
+    return calls, result, p.du.x.array.copy(), factorisations.getPerfInfo()["count"] - before
+
+
+def test_the_lu_is_reused_where_it_was_measured_to_pay():
+    """The default scene (N = 0, penalty) reuses it; hardening and Nitsche do not
+    (``scene.newton_factorisation_reuse`` has the measurements)."""
+    assert newton_factorisation_reuse(Scene()) == 2
+    assert newton_factorisation_reuse(with_changes(Scene(), material={"N": 0.3})) == 0
+    assert newton_factorisation_reuse(with_changes(Scene(), contact={"variant": "symmetric", "gamma0": 100.0})) == 0
+    assert newton_factorisation_reuse(with_changes(Scene(), solver={"factorisation_reuse": 0})) == 0
+
+
+def test_reuse_follows_cut_steps_only_and_converges_to_the_same_solution(cell):
+    """Measured: without the reuse 29 iterations, each with its own factorisation; with 2,
+    23 iterations of which 11 on a reused LU (each after a step cut to 0.03-0.38 of the
+    full one), and the two solutions 1.6e-12 R0 apart against an increment of 1.4e-4 R0.
+    1e-9 R0 allowed: both stop at |F| <= 1e-8 sigma_Y R0, so they may differ by what that
+    leaves open, while a reuse that changed the solution, not only the way to it, would
+    show at the increment's scale."""
+    calls0, r0, du0, lu0 = _solve(cell, 0)
+    calls2, r2, du2, lu2 = _solve(cell, 2)
+    assert r0.converged and r2.converged
+    assert not any(kept for _, _, kept in calls0)
+    assert lu0 == len(calls0) == r0.iterations
+    kept = [c for c in calls2 if c[2]]
+    assert len(kept) >= 2, calls2
+    assert len(calls2) == r2.iterations and lu2 == r2.iterations - len(kept)  # kept: no factorisation
+    run = 0
+    for k, fraction, was_kept in calls2:
+        if was_kept:
+            assert k > 0 and fraction is not None and fraction < 0.99, (k, fraction)
+            run += 1
+            assert run <= 2
+        else:
+            run = 0
+    assert np.abs(du2 - du0).max() <= 1e-9, np.abs(du2 - du0).max()
+    assert np.abs(du0).max() > 5e-5
