@@ -105,9 +105,14 @@ def grid() -> list[Setting]:
     s.append(Setting("mesh 0.0125 max increment 0.0005",
                      {"mesh.size": 0.0125, "mesh.contact_ratio": 0.5, "solver.max_increment": 5e-4},
                      cases=("hydrostatic-N0", "closed-die-N0")))
-    # Newton's tangent without the hardening of the flow modes (the default before
-    # 2026-12-24; N = 0 only: with hardening it does nothing)
-    s.append(Setting("tangent hardening 0", {"solver.tangent_hardening": 0.0},
+    # cc39dfc's Newton in this code: the consistent tangent without the hardening of the
+    # flow modes (the default before 2026-12-24) and a new LU every iteration (before the
+    # fourth session that day); N = 0 only: with hardening neither is on
+    s.append(Setting("tangent hardening 0", {"solver.tangent_hardening": 0.0, "solver.factorisation_reuse": 0},
+                     cases=("hydrostatic-N0", "closed-die-N0")))
+    # a new Jacobian and LU in every Newton iteration (the default before 2026-12-24,
+    # fourth session; N = 0 only: with hardening the default does not reuse)
+    s.append(Setting("factorisation reuse 0", {"solver.factorisation_reuse": 0},
                      cases=("hydrostatic-N0", "closed-die-N0")))
     # the baseline's own default and mesh levels (only fields that existed then)
     s.append(Setting("default", {}, "baseline"))

@@ -102,7 +102,10 @@ def main():
     add("residual: assembly + return map", res_calls, res_secs, f"{res_calls / max(its, 1):.2f} per iteration")
     add("  of which the numpy return map (N > 0)", ret_calls, ret_secs)
     jac_calls, jac_secs = _cum(stats, r"newton.py:\d+\(_jacobian\)")
-    add("Jacobian assembly", jac_calls, jac_secs)
+    # each assembly is factorised once; the other calls keep the last LU (factorisation_reuse)
+    assemblies = events.get("MatLUFactorNum", (jac_calls, 0.0))[0]
+    add("Jacobian assembly", jac_calls, jac_secs,
+        f"{jac_calls - assemblies} of the calls kept the last LU (no assembly)" if assemblies < jac_calls else "")
     for ev, label in (("MatLUFactorNum", "LU factorisation (numeric, MUMPS)"), ("MatLUFactorSym", "LU symbolic analysis"),
                       ("MatSolve", "LU triangular solves")):
         n, s = events.get(ev, (0, 0.0))
@@ -129,9 +132,10 @@ def main():
              "| what | calls | seconds | share | note |", "|---|---|---|---|---|"]
     for what, calls, secs, note in rows:
         lines.append(f"| {what} | {calls} | {secs:.2f} | {100 * secs / wall:.0f} % | {note} |")
-    lines += ["", f"Per Newton iteration: {1e3 * jac_secs / max(jac_calls, 1):.1f} ms Jacobian assembly, "
+    lines += ["", f"Each: {1e3 * jac_secs / max(assemblies, 1):.1f} ms per Jacobian assembly, "
               f"{1e3 * events.get('MatLUFactorNum', (1, 0.0))[1] / max(events.get('MatLUFactorNum', (1, 0))[0], 1):.1f} ms "
-              f"factorisation, {1e3 * res_secs / max(res_calls, 1):.1f} ms per residual."]
+              f"per factorisation, {1e3 * events.get('MatSolve', (1, 0.0))[1] / max(events.get('MatSolve', (1, 0))[0], 1):.1f} ms "
+              f"per pair of triangular solves, {1e3 * res_secs / max(res_calls, 1):.1f} ms per residual."]
     text = "\n".join(lines) + "\n"
     from compaction.workshare import atomic_write
 
