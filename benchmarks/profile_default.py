@@ -104,8 +104,9 @@ def main():
     jac_calls, jac_secs = _cum(stats, r"newton.py:\d+\(_jacobian\)")
     # each assembly is factorised once; the other calls keep the last LU (factorisation_reuse)
     assemblies = events.get("MatLUFactorNum", (jac_calls, 0.0))[0]
+    kept = jac_calls - assemblies
     add("Jacobian assembly", jac_calls, jac_secs,
-        f"{jac_calls - assemblies} of the calls kept the last LU (no assembly)" if assemblies < jac_calls else "")
+        f"{kept} of the calls kept the last LU (no assembly)" if kept > 0 else "")
     for ev, label in (("MatLUFactorNum", "LU factorisation (numeric, MUMPS)"), ("MatLUFactorSym", "LU symbolic analysis"),
                       ("MatSolve", "LU triangular solves")):
         n, s = events.get(ev, (0, 0.0))
@@ -132,10 +133,13 @@ def main():
              "| what | calls | seconds | share | note |", "|---|---|---|---|---|"]
     for what, calls, secs, note in rows:
         lines.append(f"| {what} | {calls} | {secs:.2f} | {100 * secs / wall:.0f} % | {note} |")
+    def each(event):  # ms per call of a PETSc event
+        n, secs = events.get(event, (0, 0.0))
+        return 1e3 * secs / max(n, 1)
+
     lines += ["", f"Each: {1e3 * jac_secs / max(assemblies, 1):.1f} ms per Jacobian assembly, "
-              f"{1e3 * events.get('MatLUFactorNum', (1, 0.0))[1] / max(events.get('MatLUFactorNum', (1, 0))[0], 1):.1f} ms "
-              f"per factorisation, {1e3 * events.get('MatSolve', (1, 0.0))[1] / max(events.get('MatSolve', (1, 0))[0], 1):.1f} ms "
-              f"per pair of triangular solves, {1e3 * res_secs / max(res_calls, 1):.1f} ms per residual."]
+              f"{each('MatLUFactorNum'):.1f} ms per factorisation, {each('MatSolve'):.1f} ms per pair of "
+              f"triangular solves, {1e3 * res_secs / max(res_calls, 1):.1f} ms per residual."]
     text = "\n".join(lines) + "\n"
     from compaction.workshare import atomic_write
 

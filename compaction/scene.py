@@ -268,7 +268,8 @@ def validate(scene: Scene) -> Scene:
     else:
         _check(s.quadrature_degree in (0, 1, 2, 4), "solver.quadrature_degree", s.quadrature_degree, "0 (auto), 1, 2 or 4")
     _check(0.0 <= s.tangent_hardening <= 1.0, "solver.tangent_hardening", s.tangent_hardening, "[0, 1]")
-    _check(isinstance(s.factorisation_reuse, int) and 0 <= s.factorisation_reuse <= 10, "solver.factorisation_reuse",
+    _check(isinstance(s.factorisation_reuse, int) and not isinstance(s.factorisation_reuse, bool)
+           and 0 <= s.factorisation_reuse <= 10, "solver.factorisation_reuse",
            s.factorisation_reuse, "an integer in [0, 10]")
     _check(s.linear_solver in LINEAR_SOLVERS, "solver.linear_solver", s.linear_solver, f"one of {list(LINEAR_SOLVERS)}")
     _check(o.fields in ("none", "every", "densities"), "output.fields", o.fields, "'none', 'every' or 'densities'")

@@ -47,7 +47,14 @@ from compaction.observers.history import COLUMNS, HistoryWriter
 from compaction.observers.measures import SurfaceNodes, cell_measures
 from compaction.observers.quality import MeshQuality, check_state
 from compaction.results import RunResult
-from compaction.scene import NITSCHE_VARIANTS, Scene, newton_factorisation_reuse, newton_tangent_hardening, scene_to_toml, validate
+from compaction.scene import (
+    NITSCHE_VARIANTS,
+    Scene,
+    newton_factorisation_reuse,
+    newton_tangent_hardening,
+    scene_to_toml,
+    validate,
+)
 from compaction.solver import linear
 from compaction.solver.stepping import (
     ContactOverlap,
@@ -107,8 +114,8 @@ class UnitCell:
         options = {"snes_linesearch_type": s.linesearch, "snes_max_it": s.max_iterations,
                    "snes_atol": s.force_tolerance * force_scale, **s.petsc}
         self.linear_solver = linear.choose(s.linear_solver, 2, self.problem.V.dofmap.index_map.size_global * 2)
-        self.solver = linear.increment_solver(self.problem, self.linear_solver, options, newton_tangent_hardening(scene),
-                                                      newton_factorisation_reuse(scene))
+        self.solver = linear.increment_solver(self.problem, self.linear_solver, options,
+                                              newton_tangent_hardening(scene), newton_factorisation_reuse(scene))
         self.surface = SurfaceNodes(self.cell.mesh, self.cell.facet_tags, SURFACE)
         self.quality = MeshQuality(self.cell.mesh)
 

@@ -5,7 +5,7 @@ On a plastic contact increment (the coarse eighth cell at D = 0.79, then a step 
 the path parameter, solved from du = 0) the solve with the reuse must reuse the LU,
 only in iterations that follow a cut step, at most ``factorisation_reuse`` times in a row,
 and converge to the solution of the solve without it, to what the force tolerance leaves
-undetermined.
+undetermined; a line search that fails along a kept LU's step must not end the solve.
 """
 
 import numpy as np
@@ -102,3 +102,41 @@ def test_reuse_follows_cut_steps_only_and_converges_to_the_same_solution(cell):
             run = 0
     assert np.abs(du2 - du0).max() <= 1e-9, np.abs(du2 - du0).max()
     assert np.abs(du0).max() > 5e-5
+
+
+class _CountingSNES:
+    """The solver's SNES, counting its solves (a petsc4py object takes no new attributes)."""
+
+    def __init__(self, snes):
+        self._snes, self.solves = snes, 0
+
+    def solve(self, *args):
+        self.solves += 1
+        return self._snes.solve(*args)
+
+    def __getattr__(self, name):
+        return getattr(self._snes, name)
+
+
+def test_a_failed_line_search_on_a_kept_lu_goes_on_with_a_new_jacobian(cell):
+    """A step of 8e-4 from the same state: along a kept LU's step the line search finds
+    no decrease, and Newton goes on from the last accepted iterate with a new Jacobian (a
+    second SNES solve) and converges, in the iteration budget of one solve. Measured: 39
+    iterations in the two solves, the residual at the end 8e-10 sigma_Y R0. Without the
+    second solve (seen to fail) the increment would be cut back."""
+    s, p = cell.solver, cell.problem
+    path, t_end = compaction_path(cell.scene)
+    p.restore(cell.start)
+    cell.move_plates(path, t_end + 8e-4)
+    start = cell.start
+    cell.start = p.checkpoint()
+    real = s.snes
+    s.snes = counting = _CountingSNES(real)
+    try:
+        calls, result, du, _ = _solve(cell, 2)
+    finally:
+        s.snes = real
+        cell.start = start
+    assert counting.solves == 2, counting.solves
+    assert result.converged and result.iterations <= cell.scene.solver.max_iterations
+    assert result.residual_norms[-1] <= cell.scene.solver.force_tolerance, result.residual_norms[-1]
