@@ -22,8 +22,9 @@ modes, which have no stiffness in the consistent tangent, no longer overshoot by
 After a step the line search cut, the next iteration solves with the last Jacobian's LU
 (``factorisation_reuse`` iterations in a row at most; ``_keeps_factorisation``): the long
 increments are plateaus of cut steps, along which the iterate moves by a fraction of a
-step and the Jacobian changes little, and a triangular solve costs a fifth of an
-assembly and a factorisation. After a full step the Jacobian is always new. If the line
+step and the Jacobian changes little, and an iteration on the kept LU (a pair of
+triangular solves and the line search's residuals) costs about a sixth of one with a new
+Jacobian. After a full step the Jacobian is always new. If the line
 search finds no decrease along a reused LU's step, Newton goes on from the last accepted
 iterate with a new Jacobian. The solution is the same to the force tolerance
 (tests/test_factorisation_reuse.py); the time is in benchmarks/README.md.
@@ -224,10 +225,9 @@ class IncrementSolver:
                 # the line search found no decrease along a step of the reused LU: go on
                 # from the last accepted iterate (where SNES left x) with a new Jacobian,
                 # within the same iteration budget
-                rtol, atol, stol, max_it = self.snes.getTolerances()
+                max_it = self.snes.getTolerances()[3]
                 self.snes.setTolerances(max_it=max(max_it - iterations, 1))
-                self._x_previous.destroy()
-                self._x_previous, self._reused = None, 0
+                self._reused = 0  # its first Jacobian is a new one (iteration 0)
                 known = len(self._norms)
                 try:
                     self.snes.solve(None, self.x)
