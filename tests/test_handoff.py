@@ -157,7 +157,7 @@ def test_hydrostatic_yield_surface_is_mirror_symmetric(tmp_path):
     90 - psi is the one at psi with the indices 1 and 2 swapped, in every column of every
     increment, to the Newton tolerance: 1e-7 of the column's scale allowed, 1.0e-9 measured
     here (mesh 0.1, the worst column being the tangent, a difference quotient over steps of
-    2e-5; the Newton counts were equal too). Yield points measured 1e-10 apart at mesh 0.05;
+    up to 4e-5; the Newton counts were equal too). Yield points measured 1e-10 apart at mesh 0.05;
     the gmsh quarter cell's mesh is not symmetric, and its points differed by 0.3 %.
     That is what lets the default (``mirror=True``) run only one of each pair: its
     images must be these computed probes, and its file must say which they are."""
@@ -172,7 +172,8 @@ def test_hydrostatic_yield_surface_is_mirror_symmetric(tmp_path):
     for psi in (-60.0, 0.0, 30.0):
         a, b = run[psi].yield_point, run[90.0 - psi].yield_point
         assert abs(a.Sigma1 - b.Sigma2) < 1e-7 and abs(a.Sigma2 - b.Sigma1) < 1e-7, psi
-        assert a.t == b.t
+        # the same row, and the crossing interpolated between rows to the same 1e-7
+        assert a.index == b.index and abs(a.t - b.t) < 1e-7 * a.t, (psi, a, b)
         image = mirrored_probe(run[psi], 90.0 - psi)
         assert image.history.keys() == run[90.0 - psi].history.keys()
         for col, v in image.history.items():
@@ -188,7 +189,8 @@ def test_hydrostatic_yield_surface_is_mirror_symmetric(tmp_path):
     for p in mirrored.probes:
         assert p.mirror_of == (90.0 - p.psi if p.psi > 45 else None), p.psi
         y, ref = p.yield_point, run[p.psi].yield_point
-        assert abs(y.Sigma1 - ref.Sigma1) < 1e-7 and abs(y.Sigma2 - ref.Sigma2) < 1e-7 and y.t == ref.t, p.psi
+        assert abs(y.Sigma1 - ref.Sigma1) < 1e-7 and abs(y.Sigma2 - ref.Sigma2) < 1e-7, p.psi
+        assert y.index == ref.index and abs(y.t - ref.t) < 1e-7 * ref.t, p.psi
     data = read_yield_surface(mirrored.path)
     assert sorted(data["probes"]) == sorted(angles)  # the images are in the file too
     pts = data["yield_points"]

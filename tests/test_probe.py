@@ -72,6 +72,25 @@ def test_limit_yield_finds_the_knee_of_a_bilinear_curve_not_the_stiffening_start
     assert limit_yield(t[:knee], 0 * S[:knee], -S[:knee], 0.02) is None  # elastic only: no yield
 
 
+def test_limit_yield_interpolates_the_crossing_to_second_order_in_the_increment():
+    # a smooth knee with a closed form: tangent k0 / (1 + (t/t0)^2), so Sigma = k0 t0
+    # atan(t/t0) and the tangent is 0.02 k0 at t = 7 t0 exactly. The row at the end of the
+    # first increment below the fraction is a first-order estimate (measured error 4.8e-3,
+    # 2.5e-3, 1.2e-3 of k0 t0 at h = t0/4, t0/8, t0/16); the interpolated crossing is
+    # second order: 1.5e-3, 3.8e-4, 9.7e-5, a ratio of 3.8-3.9 per halving
+    k0, t0 = 5000.0, 2e-4
+    S_exact = k0 * t0 * np.arctan(7.0)
+    errors = []
+    for h in (t0 / 4, t0 / 8, t0 / 16):
+        t = np.arange(0, 20 * t0, h)
+        S = k0 * t0 * np.arctan(t / t0)
+        y = limit_yield(t, 0 * S, -S, 0.02)
+        assert y is not None and t[y.index - 2] < y.t < t[y.index]  # within the two increments
+        errors.append(abs(-y.Sigma2 - S_exact) / (k0 * t0))
+    assert errors[1] <= 5e-4, errors
+    assert errors[0] / errors[1] >= 3.5 and errors[1] / errors[2] >= 3.5, errors
+
+
 def test_vertex_measures_tell_a_corner_from_a_smooth_surface():
     # a square surface |Sigma_i| <= 1 probed at psi: the corner (1, 1) takes every 0 < psi < 90
     psi = np.array([-60, 0, 15, 30, 45, 60, 75, 90, 150.0])
@@ -218,8 +237,9 @@ def test_unloading_leaves_almost_zero_stress_by_an_elastic_springback(surface):
 def test_hydrostatic_probe_reyields_at_the_loading_point(surface):
     """Ideal plasticity, elastic unloading: reloading along the loading direction yields
     where the loading stopped. 1 %: geometric hardening between the loading point and
-    the tangent criterion (tangent <= 0.02 * 4000 sigma_Y over <= 2e-5 strain: 0.2 % of
-    0.41) plus the loading's own asymmetry on the quarter-cell mesh (0.1 %)."""
+    the tangent criterion (the point lies within one increment of the first row past the
+    knee, where the tangent is <= 0.02 * 4000 sigma_Y, over <= 4e-5 strain: 0.8 % of 0.41
+    at most) plus the loading's own asymmetry on the quarter-cell mesh (0.1 %)."""
     p, S = point(surface, 45.0)
     SL = loading(surface)
     assert np.hypot(*(S - SL)) <= 0.01 * np.hypot(*SL), (S, SL)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from compaction.compat import MPI, dolfinx
-from compaction.observers.quality import MeshQuality
+from compaction.observers.quality import MeshQuality, determinant_and_stretch
 
 
 def _square(order):
@@ -29,6 +29,23 @@ def test_affine_motions_give_their_stretch(order):
     x[:, :2] = x[:, :2] @ A.T + np.array([0.3, -1.0])
     det, stretch = q.measure()
     assert det == pytest.approx(1.0, abs=1e-12) and stretch == pytest.approx(4.0, rel=1e-12)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_the_closed_form_is_the_singular_value_ratio(dim):
+    """The 2D closed form (and the 3D SVD) against numpy's SVD of random, sheared,
+    strongly stretched and folded matrices: 1e-10 relative (measured 3e-14)."""
+    rng = np.random.default_rng(7)
+    F = np.eye(dim) + 0.5 * rng.standard_normal((2000, dim, dim))
+    F[0] = np.diag([30.0] + [1 / 30.0] * (dim - 1))  # stretch 900 (3D: 900 too)
+    F[1] = np.eye(dim) + 5.0 * np.eye(dim, k=1)  # simple shear, det 1
+    F[2] = -np.eye(dim)  # (2D: a rotation by pi; 3D: a reflection, det -1)
+    det, stretch = determinant_and_stretch(F)
+    s = np.linalg.svd(F, compute_uv=False)
+    assert np.allclose(det, np.linalg.det(F), rtol=1e-10, atol=1e-12)
+    ok = np.abs(det) > 1e-6  # the ratio of a nearly singular matrix is ill-conditioned
+    assert np.allclose(stretch[ok], (s[:, 0] / s[:, -1])[ok], rtol=1e-10)
+    assert stretch[0] == pytest.approx(900.0, rel=1e-12) and stretch[2] == pytest.approx(1.0, rel=1e-12)
 
 
 def test_a_folded_cell_has_a_negative_determinant():

@@ -29,6 +29,24 @@ def _reference_points(mesh) -> np.ndarray:
     return np.vstack([vertices, edges, vertices.mean(axis=0)])
 
 
+def determinant_and_stretch(F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """det F and s_max / s_min of a stack of 2x2 or 3x3 matrices F (shape (n, d, d)).
+
+    In 2D in closed form: with a = |F|^2 (Frobenius) and d = det F the squared singular
+    values are (a +- sqrt(a^2 - 4 d^2)) / 2, so s_max / s_min = s_max^2 / |d|. Why: numpy's
+    stacked SVD and determinant call LAPACK once per matrix, and the probes measure 23k
+    of them after every increment (10 % of a yield surface's time, 7 ms per increment on
+    the quarter cell); the closed form takes a few numpy passes. In 3D the SVD (3D runs
+    are dominated by the factorisation)."""
+    if F.shape[-1] == 2:
+        det = F[:, 0, 0] * F[:, 1, 1] - F[:, 0, 1] * F[:, 1, 0]
+        a = np.einsum("nij,nij->n", F, F)
+        s_max2 = 0.5 * (a + np.sqrt(np.maximum(a * a - 4.0 * det * det, 0.0)))
+        return det, s_max2 / np.maximum(np.abs(det), 1e-300)
+    s = np.linalg.svd(F, compute_uv=False)
+    return np.linalg.det(F), s[:, 0] / np.maximum(s[:, -1], 1e-300)
+
+
 class MeshQuality:
     """det F and the stretch ratio of the mesh motion since construction (see module docstring)."""
 
@@ -46,9 +64,7 @@ class MeshQuality:
     def measure(self) -> tuple[float, float]:
         """(smallest det F, largest stretch ratio) over all cells and points."""
         F = self._evaluate() @ self._J0_inv
-        det = np.linalg.det(F) if len(F) else np.array([np.inf])
-        s = np.linalg.svd(F, compute_uv=False) if len(F) else np.ones((1, 2))
-        stretch = s[:, 0] / np.maximum(s[:, -1], 1e-300)
+        det, stretch = determinant_and_stretch(F) if len(F) else (np.array([np.inf]), np.ones(1))
         comm = self.mesh.comm
         return (comm.allreduce(float(det.min()), op=MPI.MIN), comm.allreduce(float(stretch.max()), op=MPI.MAX))
 

@@ -1,9 +1,9 @@
 """Limit yield of one probe, from its stress history (Sec. 4.3; numpy only).
 
-The limit yield point of a probe is the macroscopic stress at the first increment where
-the tangent stiffness |dSigma / dt| (the stress rate per unit probe strain) has fallen
-below a fraction of its largest value on that probe (the elastic stiffness, reached once
-the sprung-back contacts have closed again). Why this and not a plastic-strain offset is
+The limit yield point of a probe is the macroscopic stress where the tangent stiffness
+|dSigma / dt| (the stress rate per unit probe strain) falls below a fraction of its
+largest value on that probe (the elastic stiffness, reached once the sprung-back contacts
+have closed again), interpolated between increments. Why this and not a plastic-strain offset is
 explained in ``compaction.probe.procedure``.
 """
 
@@ -31,14 +31,28 @@ def tangents(t: np.ndarray, S1: np.ndarray, S2: np.ndarray) -> np.ndarray:
 
 
 def limit_yield(t, S1, S2, fraction: float) -> YieldPoint | None:
-    """The limit yield point of one probe: the stress at the first increment whose
-    tangent |dSigma/dt| is below ``fraction`` times the largest tangent before it (the
-    elastic stiffness of the reloading). None if the probe has not got there."""
+    """The limit yield point of one probe: where the tangent |dSigma/dt| falls below
+    ``fraction`` times the largest tangent before it (the elastic stiffness of the
+    reloading). None if the probe has not got there.
+
+    The tangent over an increment (the secant of its two rows) is the tangent at the
+    increment's midpoint to second order in its length, so the crossing is interpolated
+    linearly in t between the midpoints of the last increment above the threshold and the
+    first below it, and the stress there linearly between the rows on either side. The
+    point thus moves with the increment length far less than the row at the end of the
+    first increment below would (which moves with it at first order: a probe's knee,
+    where the tangent is a few per cent of the elastic one, takes 2-80 increments;
+    benchmarks/README.md, ``probe_cost.py``). ``index`` is that row: the probe has found
+    the point once it has got there."""
     t, S1, S2 = (np.asarray(x, dtype=float) for x in (t, S1, S2))
     k = tangents(t, S1, S2)
     k_max = 0.0
     for i in range(1, len(t)):
         if k_max > 0 and k[i] < fraction * k_max:
-            return YieldPoint(float(S1[i]), float(S2[i]), float(t[i]), i)
+            # i >= 2 here: k_max > 0 needs an increment before this one
+            mid_above, mid_below = 0.5 * (t[i - 2] + t[i - 1]), 0.5 * (t[i - 1] + t[i])
+            s = (k[i - 1] - fraction * k_max) / (k[i - 1] - k[i])
+            ty = mid_above + s * (mid_below - mid_above)
+            return YieldPoint(float(np.interp(ty, t, S1)), float(np.interp(ty, t, S2)), float(ty), i)
         k_max = max(k_max, k[i])
     return None

@@ -45,7 +45,7 @@ Eqs. 2-6), step by step (``probe_yield_surface`` does them all):
    psi = -60 and 150 deg do that from the first increment (|tan psi| > 1 > a_i / b_j,
    the sideways spread rate of the opposing-contact mechanism D).
 5. ``criterion.limit_yield``: the limit yield point of a probe is the macroscopic stress
-   at the first increment where the tangent stiffness |dSigma / dt| has fallen below
+   where the tangent stiffness |dSigma / dt| (interpolated between increments) falls below
    ``tangent_fraction`` (default 0.02) times its largest value on that probe (the
    elastic stiffness, reached once the contacts have closed again). Why this and not a
    plastic-strain offset: the elastic reloading is not linear (the sprung-back contacts

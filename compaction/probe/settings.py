@@ -30,8 +30,8 @@ class ProbeSettings:
     unload_fraction: float = 0.02  # unload to Sigma_i = this x the loaded Sigma_i
     unload_tolerance: float = 0.005  # ... within this x max |Sigma_loaded|
     unload_max_trials: int = 25
-    initial_increment: float = 5e-6  # probe strain t per increment (log strain)
-    max_increment: float = 2e-5  # resolution of the yield point: k_y * 2e-5 ~ 1e-3 sigma_Y
+    initial_increment: float = 4e-5  # probe strain t per increment (log strain); the elastic rise needs no smaller
+    max_increment: float = 4e-5  # the points within 1.5e-3 sigma_Y of those in steps of 5e-6 (criterion.limit_yield)
     extra_strain: float = 0.0  # go on this far past the point of tangent_fraction / 2 (the points need none)
     max_strain: float = 0.02  # a probe that has not yielded by t = this failed
     mirror: bool = True  # on a precompact symmetric about y = x, take psi > 45 as the image of 90 - psi
