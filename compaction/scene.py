@@ -294,9 +294,11 @@ def newton_factorisation_reuse(scene) -> int:
     hardening (hydrostatic N = 0.3, the default mesh) it took 23.0 against 20.5 s (1250
     against 1063 Newton iterations). With Nitsche, the closed-die increment of
     tests/test_nitsche_plastic.py (N = 0, D = 0.795) ran to its 40 iterations with it and
-    converges in 10 without. The hexagonal and sphere cells have not been timed with it
-    (on the sphere's wedge it moves the steps, and the contact pressure's window mean of
-    tests/test_spheres.py from 2.99 to 3.02)."""
+    converges in 10 without. On the hexagonal cell (its demo, N = 0 to D = 0.97) one pair
+    took 9.9 against 10.6 s but moved the step path (108 against 88 increments) and
+    Sigma_m(0.97) by 0.27 %; on the sphere demo (3.6 Newton iterations per increment) 0.98;
+    on the sphere's wedge it moves the steps, and the contact pressure's window mean of
+    tests/test_spheres.py from 2.99 to 3.02 (benchmarks/README.md, the candidates table)."""
     measured = (scene.array.kind == "square" and scene.contact.variant == "penalty"
                 and scene.material.N == 0.0)
     return scene.solver.factorisation_reuse if measured else 0

@@ -35,7 +35,7 @@ def determinant_and_stretch(F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     In 2D in closed form: with a = |F|^2 (Frobenius) and d = det F the squared singular
     values are (a +- sqrt(a^2 - 4 d^2)) / 2, so s_max / s_min = s_max^2 / |d|. Why: numpy's
     stacked SVD and determinant call LAPACK once per matrix, and the probes measure 23k
-    of them after every increment (10 % of a yield surface's time, 7 ms per increment on
+    of them after every increment (10 % of a yield surface's time, 15 ms per increment on
     the quarter cell); the closed form takes a few numpy passes. In 3D the SVD (3D runs
     are dominated by the factorisation)."""
     if F.shape[-1] == 2:
