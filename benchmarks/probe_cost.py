@@ -3,12 +3,16 @@
     .venv/bin/python benchmarks/probe_cost.py                        # -> results/probe_cost_D0.85.md
     .venv/bin/python benchmarks/probe_cost.py --rounds 2 --baseline cc39dfc
     .venv/bin/python benchmarks/probe_cost.py --previous cf63ce7     # also an earlier main: a change's before/after
+    .venv/bin/python benchmarks/probe_cost.py --ranks 2              # every run on 2 MPI ranks -> ..._np2.md
 
 The speed issue's yield-surface criterion, measured: the hydrostatic Stage I surface of
 the default scene's precompact at D = 0.85 (17 default angles), each variant a whole
 process, run in turn (this code, this code with ``--no-mirror``, the baseline commit in
 a git worktree; ``--rounds`` times), so that the ratios are taken within a round;
-``--previous COMMIT`` adds that commit as one more variant (before and after a change). For
+``--previous COMMIT`` adds that commit as one more variant (before and after a change);
+``--ranks K`` runs every variant under ``mpiexec -n K``, each code sharing the ranks out as
+it does (this code: the precompaction once on all of them, then the probes one per rank;
+cc39dfc: every probe on all ranks), into ``probe_cost_D<D>_npK.md``. For
 each run it records the wall time, and from the run's yield_surface.h5 where the time went
 (precompaction, unloading, the probes that ran), how many probes ran and their Newton
 iterations (deterministic, unlike the times); it also gives
@@ -21,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import statistics
 import subprocess
 import sys
@@ -38,15 +43,26 @@ sys.path.insert(0, str(HERE))
 from accuracy_vs_time import worktree  # noqa: E402
 
 
-def run(tree: Path, args: list[str], out: Path, log: Path) -> dict:
+def launcher(ranks: int) -> list[str]:
+    """The command prefix for ``ranks`` MPI ranks: none for 1, else the mpiexec beside this
+    Python (the pip route's MPICH wheel puts it in the venv) or on the PATH."""
+    if ranks == 1:
+        return []
+    mpiexec = shutil.which("mpiexec", path=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}")
+    if mpiexec is None:
+        raise SystemExit("--ranks > 1 needs an mpiexec beside this Python or on the PATH")
+    return [mpiexec, "-n", str(ranks)]
+
+
+def run(tree: Path, args: list[str], out: Path, log: Path, ranks: int = 1) -> dict:
     """One ``compaction probe`` of ``tree``'s code in its own process (cwd = tree, so
-    ``python -m compaction.cli`` imports that tree's package)."""
+    ``python -m compaction.cli`` imports that tree's package), on ``ranks`` MPI ranks."""
     env = dict(os.environ, PYTHONPATH=str(tree), OMP_NUM_THREADS="1")
     load0 = os.getloadavg()[0]
     t0 = time.perf_counter()
     with open(log, "w") as fh:
-        rc = subprocess.run([sys.executable, "-m", "compaction.cli", "probe", *args, "--no-progress", "-o", str(out)],
-                            cwd=tree, env=env, stdout=fh, stderr=subprocess.STDOUT).returncode
+        rc = subprocess.run([*launcher(ranks), sys.executable, "-m", "compaction.cli", "probe", *args, "--no-progress",
+                             "-o", str(out)], cwd=tree, env=env, stdout=fh, stderr=subprocess.STDOUT).returncode
     wall = time.perf_counter() - t0
     return {"rc": rc, "wall": wall, "load": (load0, os.getloadavg()[0]), "out": out, **stages(out)}
 
@@ -83,9 +99,13 @@ def main(argv=None) -> int:
     ap.add_argument("--baseline", default="cc39dfc", help="commit of the baseline ('' for none)")
     ap.add_argument("--rounds", type=int, default=1, help="rounds of the variants in turn (default 1)")
     ap.add_argument("--previous", default="", help="an earlier commit to run as one more variant (default none)")
+    ap.add_argument("--ranks", type=int, default=1, help="MPI ranks of every run (default 1: serial); each "
+                    "code shares them out its own way (this code: the probes in groups of one rank)")
     ap.add_argument("--work", default=None, help="directory for the runs (default: a temporary one)")
     ap.add_argument("--out", default=None, help="table (default benchmarks/results/probe_cost_D<D>.md)")
     args = ap.parse_args(argv)
+    if args.ranks < 1:
+        ap.error(f"--ranks = {args.ranks} is outside the allowed range: >= 1")
     work = Path(args.work or tempfile.mkdtemp(prefix="probe_cost-"))
     work.mkdir(parents=True, exist_ok=True)
     common = ["--D", str(args.D)]
@@ -98,7 +118,7 @@ def main(argv=None) -> int:
     for k in range(args.rounds):
         for name, (tree, cli) in variants.items():
             tag = f"{k}-" + "".join(c if c.isalnum() else "_" for c in name)
-            r = run(tree, cli, work / tag, work / f"{tag}.log")
+            r = run(tree, cli, work / tag, work / f"{tag}.log", args.ranks)
             print(f"round {k + 1}, {name}: exit {r['rc']}, {r['wall']:.1f} s", flush=True)
             runs[name].append(r)
     base = runs.get(f"baseline {args.baseline}") if args.baseline else None
@@ -107,9 +127,12 @@ def main(argv=None) -> int:
     from compaction.compat import software_versions
 
     v = software_versions()
-    lines = [f"# Yield-surface cost: `compaction probe --D {args.D}`, default mesh", "",
+    how = ("process (serial)" if args.ranks == 1 else
+           f"run on {args.ranks} MPI ranks (the probes' wall time: their own times summed)")
+    launch = "" if args.ranks == 1 else f"mpiexec -n {args.ranks} "
+    lines = [f"# Yield-surface cost: `{launch}compaction probe --D {args.D}`, default mesh", "",
              f"{time.strftime('%Y-%m-%d %H:%M')}, {os.uname().nodename}, {os.cpu_count()} cores; dolfinx "
-             f"{v['dolfinx']}, PETSc {v['petsc']}. Each variant a whole process (serial), the variants in turn, "
+             f"{v['dolfinx']}, PETSc {v['petsc']}. Each variant a whole {how}, the variants in turn, "
              f"{args.rounds} round(s); wall time: the median over the rounds. Ratio: wall time over the "
              f"{'baseline' if base else 'no-mirror run'}'s in the same round (median). Stages from the run's "
              "yield_surface.h5. Yield points: the largest distance from the "
@@ -131,7 +154,8 @@ def main(argv=None) -> int:
     text = "\n".join(lines) + "\n"
     from compaction.workshare import atomic_write
 
-    out = Path(args.out) if args.out else HERE / "results" / f"probe_cost_D{args.D:g}.md"
+    ranks = "" if args.ranks == 1 else f"_np{args.ranks}"
+    out = Path(args.out) if args.out else HERE / "results" / f"probe_cost_D{args.D:g}{ranks}.md"
     atomic_write(out, text)
     print(text)
     return 0 if all(r["rc"] == 0 for rs in runs.values() for r in rs) else 1
