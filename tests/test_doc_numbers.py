@@ -139,3 +139,26 @@ def test_cutback_iterations_quoted_in_the_benchmark_readme():
         its, base = int(same["Newton its (all)"]), int(rows[(case, "baseline", "default")]["Newton its (all)"])
         assert its == base + n, (case, its, base, n)
         assert f"the same {its} iterations ({base} in its history" in bench, case
+
+
+def test_probe_increment_is_no_further_from_the_fine_steps_than_before():
+    """The probes' default increment (ProbeSettings) is a row of probe_increment.md whose
+    points, under the code's rule, lie nearer the finest increment's than the code's
+    before (5e-6 growing to 2e-5, under the row rule it then used); README.md quotes that
+    distance."""
+    from compaction.probe.settings import ProbeSettings
+
+    lines = [l for l in (RESULTS / "probe_increment_D0.85.md").read_text().splitlines() if l.startswith("| ")]
+    head = [c.strip() for c in lines[0].strip("|").split("|")]
+    rows = {r[0]: dict(zip(head, r)) for r in ([c.strip() for c in l.strip("|").split("|")] for l in lines[1:])}
+    s = ProbeSettings()
+    assert s.initial_increment == s.max_increment
+    code = rows[f"{s.max_increment:g}"]
+    before = rows["5e-6 growing to 2e-5 (before)"]
+    now = float(code["interpolated crossing (the code's): largest distance"])
+    assert now < float(before["row ending the first increment below (before): largest distance"]), (code, before)
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    quoted = f"{now:.1e}".replace("e-0", "e-")  # as the prose writes it: 1.5e-3
+    assert f"within {quoted} sigma_Y of those of steps eight times smaller" in readme
+    finest = min(float(k.split()[0]) for k in rows)
+    assert 8 * finest == pytest.approx(s.max_increment, rel=1e-12)
