@@ -237,9 +237,10 @@ def test_unloading_leaves_almost_zero_stress_by_an_elastic_springback(surface):
 def test_hydrostatic_probe_reyields_at_the_loading_point(surface):
     """Ideal plasticity, elastic unloading: reloading along the loading direction yields
     where the loading stopped. 1 %: geometric hardening between the loading point and
-    the tangent criterion (the point lies within one increment of the first row past the
-    knee, where the tangent is <= 0.02 * 4000 sigma_Y, over <= 4e-5 strain: 0.8 % of 0.41
-    at most) plus the loading's own asymmetry on the quarter-cell mesh (0.1 %)."""
+    the tangent criterion (the crossing lies within the increment of <= 4e-5 strain in
+    which the tangent falls below 0.02 * 4000 sigma_Y: 0.8 % of 0.41 at most) plus the
+    loading's own asymmetry on the quarter-cell mesh (0.1 %). Measured on the default
+    mesh at D = 0.85: 2.4e-5 of |Sigma_L| (3.3e-5 before the crossing was interpolated)."""
     p, S = point(surface, 45.0)
     SL = loading(surface)
     assert np.hypot(*(S - SL)) <= 0.01 * np.hypot(*SL), (S, SL)
