@@ -34,16 +34,12 @@ sys.path.insert(0, str(HERE.parent))
 def row_rule(t, S1, S2, fraction):
     """The yield point as the code took it before the fifth session of 2026-12-24: the
     stress at the row ending the first increment whose tangent is below ``fraction``
-    times the largest before it."""
-    from compaction.probe import tangents
+    times the largest before it, which is the row ``limit_yield`` detects the crossing in
+    (its ``index``)."""
+    from compaction.probe import limit_yield
 
-    k = tangents(t, S1, S2)
-    k_max = 0.0
-    for i in range(1, len(t)):
-        if k_max > 0 and k[i] < fraction * k_max:
-            return S1[i], S2[i]
-        k_max = max(k_max, k[i])
-    return np.nan, np.nan
+    y = limit_yield(t, S1, S2, fraction)
+    return (np.nan, np.nan) if y is None else (S1[y.index], S2[y.index])
 
 
 def points(path: Path, fraction: float) -> dict:
