@@ -71,8 +71,7 @@ class MeshQuality:
     def worst_cell_position(self) -> np.ndarray:
         """Centroid (rank-local search, gathered) of the most stretched cell."""
         F = self._evaluate() @ self._J0_inv
-        s = np.linalg.svd(F, compute_uv=False).reshape(len(self.cells), len(self.points), -1)
-        worst = (s[..., 0] / s[..., -1]).max(axis=1)
+        worst = determinant_and_stretch(F)[1].reshape(len(self.cells), len(self.points)).max(axis=1)
         i = int(np.argmax(worst)) if len(worst) else -1
         local = (float(worst[i]) if i >= 0 else -1.0,
                  self.mesh.geometry.x[dolfinx.mesh.entities_to_geometry(self.mesh, self.mesh.topology.dim,

@@ -41,9 +41,9 @@ def limit_yield(t, S1, S2, fraction: float) -> YieldPoint | None:
     first below it, and the stress there linearly between the rows on either side. The
     point thus moves with the increment length far less than the row at the end of the
     first increment below would (which moves with it at first order: a probe's knee,
-    where the tangent is a few per cent of the elastic one, takes 2-80 increments;
-    benchmarks/README.md, ``probe_cost.py``). ``index`` is that row: the probe has found
-    the point once it has got there."""
+    where the tangent is a few per cent of the elastic one, took 2-80 increments of 2e-5;
+    ``benchmarks/probe_increment.py`` measures both rules). ``index`` is that row: the
+    probe has found the point once it has got there."""
     t, S1, S2 = (np.asarray(x, dtype=float) for x in (t, S1, S2))
     k = tangents(t, S1, S2)
     k_max = 0.0
