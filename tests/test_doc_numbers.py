@@ -91,6 +91,12 @@ def test_probe_cost_quoted_in_the_readme():
     this, all_, base = (col[k]["wall s"] for k in ("this code", "this code, --no-mirror", "baseline cc39dfc"))
     assert col["this code"]["probes run"] == "9 of 17" and col["this code, --no-mirror"]["probes run"] == "17 of 17"
     assert f"takes {this} s against {all_} s with `--no-mirror` and {base} s on cc39dfc" in readme
+    # and on two ranks, from the --ranks 2 table
+    lines = (RESULTS / "probe_cost_D0.85_np2.md").read_text().splitlines()
+    rows = [[c.strip() for c in l.strip().strip("|").split("|")] for l in lines if l.startswith("| ")]
+    col = {row[0]: dict(zip(rows[0], row)) for row in rows[1:]}
+    this, base = col["this code"]["wall s"], col["baseline cc39dfc"]["wall s"]
+    assert f"one probe per rank: {this} s against {base} s for cc39dfc on two ranks" in readme
 
 
 def accuracy_rows():
